@@ -1,0 +1,120 @@
+"""The delayed-output observer (the paper's eq. 22-25).
+
+    xhat' = A*xhat + B*u0 + [0, a_L, 0] + L*(y(t) - (xhat1(t - D1) + xhat1(t - D2))/2)
+
+with y(t) = theta(t - D) the late measurement. It is a real-time simulation of the
+nominal servo model, slowly corrected by the late measurement (Smith-predictor-like).
+Its error obeys s + L1*exp(-s*D) = 0: stable while L1*D < pi/2, best near L1*D = 1/e,
+hence the default L = [0.37/D, 0, 0].
+
+State lives in preallocated arrays so that a step allocates nothing:
+``estimate`` (3: angle rad, velocity rad/s, pressure Pa), ``history`` (the ring of past
+angle estimates, one per step) and ``cursor`` (1 int: the number of stored samples).
+"""
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from controllers.kernel import kernel
+from controllers.servo_model import flow_command
+
+OPTIMAL_GAIN_DELAY_PRODUCT = 0.37  # L1*D near 1/e gives the fastest non-oscillating error decay
+MIN_DELAY_FOR_GAIN = 0.01  # s: the default gain at delay 0 is 0.37/0.01 = 37 1/s
+
+
+class ObserverGains(NamedTuple):
+    """Observer gains and the two delays it compares its angle estimate at."""
+
+    gain_angle: float  # L1, 1/s
+    gain_velocity: float  # L2, 1/s^2
+    gain_pressure: float  # L3, Pa/(rad s)
+    delay_1: float  # D1, s
+    delay_2: float  # D2, s
+    timestep: float  # s, the observer's integration step (the control period)
+
+
+def default_gain(delay):
+    """L1 = 0.37/D (1/s), the best-damped choice for the delay D (s)."""
+    return OPTIMAL_GAIN_DELAY_PRODUCT / max(delay, MIN_DELAY_FOR_GAIN)
+
+
+def history_length(gains):
+    """Samples the ring must hold to reach back max(D1, D2)."""
+    return int(math.ceil(max(gains.delay_1, gains.delay_2) / gains.timestep)) + 2
+
+
+def new_state(gains, angle=0.0, velocity=0.0, pressure=0.0):
+    """(estimate, history, cursor) arrays, at rest at the given state with a full history."""
+    estimate = np.array([angle, velocity, pressure], dtype=np.float64)
+    history = np.full(history_length(gains), angle, dtype=np.float64)
+    cursor = np.zeros(1, dtype=np.int64)
+    return estimate, history, cursor
+
+
+@kernel
+def past_angle(history, cursor, delay, timestep):
+    """Linearly interpolated angle estimate ``delay`` seconds before the newest sample."""
+    size = history.shape[0]
+    newest = cursor[0]
+    lag = delay / timestep
+    back = int(math.floor(lag))
+    fraction = lag - back
+    if back > newest:  # before the start: at rest at the first sample, not yet overwritten
+        return history[0]
+    later = history[(newest - back) % size]
+    if fraction <= 0.0 or back + 1 > newest:
+        return later
+    earlier = history[(newest - back - 1) % size]
+    return later + fraction * (earlier - later)
+
+
+@kernel
+def record_angle(history, cursor, angle):
+    """Append the newest angle estimate to the ring."""
+    cursor[0] += 1
+    history[cursor[0] % history.shape[0]] = angle
+
+
+@kernel
+def observer_step(
+    estimate,
+    history,
+    cursor,
+    measured_angle,
+    valve_current,
+    inertia,
+    load_torque,
+    model,
+    gains,
+):
+    """Advance the estimate by one step with the applied valve current (V) and the late
+    angle measurement (rad).
+
+    Semi-implicit Euler as MuJoCo integrates the plant: the pressure first, the velocity
+    from the new pressure (the actuator's ``actearly``) with the damping implicit, then
+    the angle from the new velocity.
+    """
+    h = gains.timestep
+    angle = estimate[0]
+    velocity = estimate[1]
+    pressure = estimate[2]
+    seen = 0.5 * (
+        past_angle(history, cursor, gains.delay_1, h)
+        + past_angle(history, cursor, gains.delay_2, h)
+    )
+    innovation = measured_angle - seen
+    u0 = flow_command(valve_current, pressure, model.supply_pressure)
+    pressure_rate = -model.psi1 * velocity - model.psi2 * pressure + model.flow_gain * u0
+    pressure = pressure + h * (pressure_rate + gains.gain_pressure * innovation)
+    pressure = min(max(pressure, model.min_pressure), model.supply_pressure)
+    drive = (model.displacement * pressure - load_torque) / inertia
+    velocity = (velocity + h * (drive + gains.gain_velocity * innovation)) / (
+        1.0 + h * model.damping / inertia
+    )
+    angle = angle + h * (velocity + gains.gain_angle * innovation)
+    estimate[0] = angle
+    estimate[1] = velocity
+    estimate[2] = pressure
+    record_angle(history, cursor, angle)

@@ -1,0 +1,53 @@
+"""The third-order servo model the controllers assume (paper notation, SI units).
+
+    theta'  = omega
+    omega'  = (displacement*P_L - damping*omega - T_L) / J
+    P_L'    = -psi1*omega - psi2*P_L + H*u0,     u0 = sqrt(Ps - sgn(u)*P_L) * u
+
+phi1 = damping/J and phi2 = displacement/J are formed from the inertia J at hand, so a
+load model may change J with the configuration of the leg.
+"""
+
+import math
+from typing import NamedTuple
+
+from controllers.kernel import kernel
+
+
+class ServoModel(NamedTuple):
+    """Nominal servo coefficients; see the module docstring for the equations."""
+
+    inertia: float  # J, kg m^2 (the fixed inertia of the paper's bench)
+    damping: float  # b*R^2, N m s/rad
+    displacement: float  # Omega1*R, m^3/rad (torque per pressure, N m/Pa)
+    psi1: float  # gamma*Omega1*R, Pa/rad
+    psi2: float  # gamma*Ct, 1/s
+    flow_gain: float  # H = gamma*Cd*w*Kv/sqrt(rho), Pa/(s V sqrt(Pa))
+    supply_pressure: float  # Ps, Pa
+    min_pressure: float  # -eta*Ps, Pa (lowest reachable load pressure)
+    max_valve_current: float  # |u| limit, V
+
+
+@kernel
+def pressure_drop(valve_current, pressure, supply_pressure):
+    """Pressure across the metering orifice, Ps - sgn(u)*P_L, never negative (Pa)."""
+    if valve_current >= 0.0:
+        drop = supply_pressure - pressure
+    else:
+        drop = supply_pressure + pressure
+    return max(drop, 0.0)
+
+
+@kernel
+def flow_command(valve_current, pressure, supply_pressure):
+    """The paper's u0 = sqrt(Ps - sgn(u)*P_L) * u, in V sqrt(Pa)."""
+    return math.sqrt(pressure_drop(valve_current, pressure, supply_pressure)) * valve_current
+
+
+@kernel
+def valve_current_for(flow_cmd, pressure, model):
+    """Invert u0 -> u with the valve's saturation applied (V)."""
+    drop = max(pressure_drop(flow_cmd, pressure, model.supply_pressure), 1.0)
+    current = flow_cmd / math.sqrt(drop)
+    limit = model.max_valve_current
+    return min(max(current, -limit), limit)

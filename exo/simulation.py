@@ -1,0 +1,226 @@
+"""Run a scenario: build the model, set up the controller, step the closed loop, keep the trace.
+
+``simulate(scenario)`` returns a :class:`Rollout` whose trace holds the columns of
+:data:`exo.closed_loop.COLUMNS` at the scenario's log rate. A run that diverges stops
+there, says so, and keeps what it computed.
+"""
+
+import dataclasses
+import time
+
+import mujoco
+import numpy as np
+
+from controllers import observer
+from controllers.observer import ObserverGains
+from controllers.pid import PidGains
+from controllers.smc import SATURATION, SIGN, SlidingModeGains
+from exo import closed_loop, models, native
+from exo.actuator import hydraulic_callback
+from exo.closed_loop import CONTROLLER_KINDS, DIVERGED, LoopConfig, LoopState
+from exo.references import SIGNAL_KINDS, Signal
+
+CHUNK_STEPS = 5000  # steps per call into the loop: bounds the noise buffer, keeps Ctrl-C prompt
+
+
+@dataclasses.dataclass
+class Rollout:
+    """The outcome of one run."""
+
+    trace: np.ndarray  # rows x len(columns)
+    columns: tuple
+    diverged: bool
+    message: str
+    steps: int
+    wall_time: float  # s, stepping only
+    backend: str
+
+    def column(self, name):
+        """One trace column by name."""
+        return self.trace[:, self.columns.index(name)]
+
+    @property
+    def steps_per_second(self):
+        return self.steps / self.wall_time if self.wall_time > 0 else float("nan")
+
+
+def signal(settings):
+    """The kernel Signal of a SignalSettings."""
+    return Signal(
+        kind=SIGNAL_KINDS[settings.kind],
+        amplitude=settings.amplitude,
+        frequency=settings.frequency,
+        frequency_end=settings.frequency_end,
+        sweep_time=settings.sweep_time,
+        start=settings.start,
+        bandwidth=settings.bandwidth,
+        offset=settings.offset,
+    )
+
+
+def loop_config(scenario, model):
+    """The LoopConfig of a scenario on its compiled model."""
+    ctl = scenario.controller
+    nominal = scenario.nominal_hydraulics()
+    servo = nominal.servo_model(scenario.controller.nominal.inertia)
+    delay_1, delay_2 = ctl.observer.delays
+    hip = model.joint(models.HIP_JOINT)
+    valve = model.actuator(models.HIP_ACTUATOR)
+    sensor_adr = {name: int(model.sensor(name).adr[0]) for name in models.DELAYED_SENSORS}
+    log_every = max(1, round(1.0 / (scenario.log_rate * scenario.timestep)))
+    return LoopConfig(
+        controller=CONTROLLER_KINDS[ctl.kind],
+        model=servo,
+        smc=SlidingModeGains(
+            lambda1=ctl.smc.lambda1,
+            lambda2=ctl.smc.lambda2,
+            reaching_gain=ctl.smc.reaching_gain,
+            switching_gain=ctl.smc.switching_gain,
+            boundary_layer=ctl.smc.boundary_layer,
+            switching=SIGN if ctl.smc.switching == "sign" else SATURATION,
+        ),
+        observer=ObserverGains(
+            gain_angle=ctl.observer.gain[0],
+            gain_velocity=ctl.observer.gain[1],
+            gain_pressure=ctl.observer.gain[2],
+            delay_1=delay_1,
+            delay_2=delay_2,
+            timestep=scenario.timestep,
+        ),
+        pid=PidGains(
+            kp=ctl.pid.kp,
+            ki=ctl.pid.ki,
+            kd=ctl.pid.kd,
+            velocity_feedforward=ctl.pid.velocity_feedforward,
+            max_valve_current=nominal.max_valve_current,
+            timestep=scenario.timestep,
+        ),
+        reference=signal(scenario.reference),
+        current=signal(ctl.current),
+        valve_actuator=int(valve.id),
+        angle_sensor=sensor_adr["hip_angle"],
+        velocity_sensor=sensor_adr["hip_velocity"],
+        torque_sensor=sensor_adr["hip_torque"],
+        hip_qpos=int(hip.qposadr[0]),
+        hip_qvel=int(hip.dofadr[0]),
+        pressure_act=int(valve.actadr[0] + valve.actnum[0] - 1),
+        plant_displacement=scenario.plant.hydraulics.displacement,
+        timestep=scenario.timestep,
+        log_every=log_every,
+        divergence_angle=scenario.metrics.divergence_angle,
+    )
+
+
+def initial_state(model, data, cfg, angle=0.0, pressure=0.0):
+    """Put the plant at rest at (angle rad, pressure Pa) with sensor histories that agree."""
+    mujoco.mj_resetData(model, data)
+    data.qpos[cfg.hip_qpos] = angle
+    data.act[cfg.pressure_act] = pressure
+    values = {
+        "hip_angle": angle,
+        "hip_velocity": 0.0,
+        "hip_torque": pressure * cfg.plant_displacement,
+    }
+    for name, value in values.items():
+        sensor = model.sensor(name)
+        nsample = int(model.sensor_history[sensor.id, 0])
+        if nsample > 0:
+            mujoco.mj_initSensorHistory(model, data, sensor.id, None, np.full(nsample, value), 0.0)
+
+
+def choose_backend(requested):
+    """'native' or 'python' for a requested backend ('auto', 'native' or 'python')."""
+    if requested == "python":
+        return "python"
+    if native.available():
+        return "native"
+    native.notify_fallback()
+    return "python"
+
+
+class ClosedLoop:
+    """A scenario's model, data and controller state, ready to step."""
+
+    def __init__(self, scenario, backend=None):
+        self.scenario = scenario
+        self.backend = choose_backend(backend or scenario.backend)
+        self.model = models.build(scenario)
+        self.data = mujoco.MjData(self.model)
+        self.cfg = loop_config(scenario, self.model)
+        self.steps = int(round(scenario.duration / scenario.timestep))
+        self.rows = self.steps // self.cfg.log_every + 1
+        self.reset()
+
+    def reset(self):
+        """Back to t = 0 at rest, controller state and noise sequence included."""
+        cfg = self.cfg
+        initial_state(self.model, self.data, cfg)
+        estimate, history, cursor = observer.new_state(cfg.observer)
+        self.state = LoopState(estimate, history, cursor, np.zeros(1), np.zeros((0, 3)))
+        self.noise_std = np.array(
+            [
+                self.scenario.sensor.noise.angle,
+                self.scenario.sensor.noise.velocity,
+                self.scenario.sensor.noise.pressure,
+            ]
+        )
+        self.rng = np.random.default_rng(self.scenario.seed)
+        self.log = np.full((self.rows, len(closed_loop.COLUMNS)), np.nan)
+        self.row = 0
+        self.step = 0
+
+    def _noise(self, steps):
+        if not self.noise_std.any():
+            return np.zeros((0, 3))
+        return self.rng.standard_normal((steps, 3)) * self.noise_std
+
+    def run(self, progress=None):
+        """Step to the end or to divergence; returns the Rollout."""
+        m, d, cfg = self.model, self.data, self.cfg
+        if self.backend == "native":
+            run_steps, handles, callback = (
+                native.run_steps,
+                (m._address, d._address),
+                native.act_dyn(),
+            )
+        else:
+            run_steps, handles, callback = closed_loop.run_steps, (m, d), None
+        status = closed_loop.RUNNING
+        wall = 0.0
+        with hydraulic_callback(callback):
+            run_steps(  # zero steps: compiles (or loads) the native loop outside the timing
+                *handles, d.qpos, d.qvel, d.act, d.ctrl, d.sensordata, d.time, self.step, 0,
+                cfg, self.state, self.log, self.row,
+            )  # fmt: skip
+            while self.step < self.steps and status != DIVERGED:
+                steps = min(CHUNK_STEPS, self.steps - self.step)
+                state = self.state._replace(noise=self._noise(steps))
+                start = time.perf_counter()
+                done, self.row, status = run_steps(
+                    *handles, d.qpos, d.qvel, d.act, d.ctrl, d.sensordata, d.time, self.step,
+                    steps, cfg, state, self.log, self.row,
+                )  # fmt: skip
+                wall += time.perf_counter() - start
+                self.step += done
+                if progress is not None:
+                    progress(done)
+        diverged = status == DIVERGED
+        message = (
+            f"diverged at t = {d.time:.4f} s: the state left its bounds; trace kept up to there"
+            if diverged
+            else "completed"
+        )
+        return Rollout(
+            trace=self.log[: self.row].copy(),
+            columns=closed_loop.COLUMNS,
+            diverged=diverged,
+            message=message,
+            steps=self.step,
+            wall_time=wall,
+            backend=self.backend,
+        )
+
+
+def simulate(scenario, backend=None, progress=None):
+    """Run a scenario to the end (or to divergence); returns its Rollout."""
+    return ClosedLoop(scenario, backend).run(progress)
