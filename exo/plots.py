@@ -1,0 +1,91 @@
+"""Matplotlib figures of rollouts and sweeps, written as PNG (atomically)."""
+
+import math
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from exo import files  # noqa: E402
+
+DPI = 110
+
+
+def _save(figure, path):
+    figure.tight_layout()
+    with files.atomic_path(path) as temporary:
+        figure.savefig(temporary, dpi=DPI, format="png")
+    plt.close(figure)
+
+
+def plot_rollout(rollout, scenario, path, title=None):
+    """Hip angle with reference, estimate and late measurement; tracking error; load
+    pressure against the supply limits; valve current against its saturation."""
+    t = rollout.column("t")
+    hydraulics = scenario.plant.hydraulics
+    figure, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
+    angle, error, pressure, current = axes
+    degrees = 180 / math.pi
+    angle.plot(t, rollout.column("theta_ref") * degrees, "k--", lw=1.2, label="reference")
+    angle.plot(t, rollout.column("theta") * degrees, "C0", lw=1.5, label="hip angle")
+    angle.plot(t, rollout.column("theta_hat") * degrees, "C1", lw=1, label="estimate")
+    angle.plot(t, rollout.column("theta_measured") * degrees, "C2:", lw=1, label="measured (late)")
+    angle.set_ylabel("angle (deg)")
+    angle.legend(loc="upper right", fontsize=8, ncol=2)
+    error.plot(t, (rollout.column("theta") - rollout.column("theta_ref")) * degrees, "C3", lw=1)
+    error.axvline(scenario.metrics.start, color="0.6", lw=0.8, ls=":")
+    error.set_ylabel("error (deg)")
+    pressure.plot(t, rollout.column("pressure") / 1e6, "C4", lw=1)
+    for limit in (hydraulics.supply_pressure, hydraulics.min_pressure):
+        pressure.axhline(limit / 1e6, color="0.4", lw=0.8, ls="--")
+    pressure.set_ylabel("load pressure (MPa)")
+    current.plot(t, rollout.column("valve_current"), "C5", lw=1)
+    for limit in (hydraulics.max_valve_current, -hydraulics.max_valve_current):
+        current.axhline(limit, color="0.4", lw=0.8, ls="--")
+    current.set_ylabel("valve current (V)")
+    current.set_xlabel("time (s)")
+    angle.set_title(title or scenario.description, fontsize=9)
+    for axis in axes:
+        axis.grid(alpha=0.3)
+    _save(figure, path)
+
+
+def plot_overlay(labelled_rollouts, path, title, column="theta", error=False):
+    """Overlaid trajectories of one column (or of the tracking error) in degrees."""
+    figure, axis = plt.subplots(figsize=(8, 4))
+    degrees = 180 / math.pi
+    reference_drawn = False
+    for label, rollout in labelled_rollouts:
+        t = rollout.column("t")
+        values = rollout.column(column)
+        if error:
+            values = values - rollout.column("theta_ref")
+        elif not reference_drawn:
+            axis.plot(t, rollout.column("theta_ref") * degrees, "k--", lw=1.2, label="reference")
+            reference_drawn = True
+        axis.plot(t, values * degrees, lw=1, label=label)
+    axis.set_xlabel("time (s)")
+    axis.set_ylabel(("tracking error" if error else "hip angle") + " (deg)")
+    axis.set_title(title, fontsize=9)
+    axis.grid(alpha=0.3)
+    axis.legend(fontsize=8, loc="upper right")
+    _save(figure, path)
+
+
+def plot_error_vs(series, path, title, x_label="delay (s)", y_label="RMS error (rad)"):
+    """Error against a swept value (the paper's Fig. 7): ``series`` maps a label to
+    (x values, y values); a log scale when the values span decades."""
+    figure, axis = plt.subplots(figsize=(6, 4))
+    positive = []
+    for label, (x, y) in series.items():
+        axis.plot(x, y, "o-", label=label)
+        positive += [v for v in y if v is not None and v > 0]
+    if positive and max(positive) / min(positive) > 100:
+        axis.set_yscale("log")
+    axis.set_xlabel(x_label)
+    axis.set_ylabel(y_label)
+    axis.set_title(title, fontsize=9)
+    axis.grid(alpha=0.3, which="both")
+    axis.legend(fontsize=8)
+    _save(figure, path)

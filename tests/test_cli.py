@@ -1,0 +1,102 @@
+"""The command line: a run folder with the promised files, and one-line errors."""
+
+import csv
+import json
+import subprocess
+import sys
+
+import pytest
+
+REQUIRED_COLUMNS = {
+    "t",
+    "theta",
+    "theta_ref",
+    "theta_measured",
+    "theta_hat",
+    "omega",
+    "pressure",
+    "valve_current",
+}
+REQUIRED_METRICS = {
+    "rms_error_rad", "max_error_rad", "max_abs_pressure_pa", "max_abs_valve_current", "diverged",
+    "steps_per_second",
+}  # fmt: skip
+
+
+def exo(*args, cwd=None):
+    return subprocess.run(
+        [sys.executable, "-m", "exo.cli", *args], capture_output=True, text=True, cwd=cwd
+    )
+
+
+def test_run_writes_metrics_and_a_trace_at_one_kilohertz(tmp_path):
+    out = tmp_path / "run"
+    result = exo(
+        "run",
+        "paper-bench",
+        "--set",
+        "duration=1.5",
+        "--set",
+        "sensor.delay=1.0",
+        "--out",
+        str(out),
+    )
+    assert result.returncode == 0, result.stderr
+    scores = json.loads((out / "metrics.json").read_text())
+    assert REQUIRED_METRICS <= scores.keys()
+    assert scores["diverged"] is False
+    with open(out / "trace.csv") as handle:
+        rows = list(csv.DictReader(handle))
+    assert REQUIRED_COLUMNS <= rows[0].keys()
+    times = [float(row["t"]) for row in rows]
+    assert times[1] - times[0] <= 1e-3 + 1e-12
+    assert times[-1] == pytest.approx(1.5, abs=2e-3)
+    # the resolved scenario reruns unchanged
+    again = tmp_path / "again"
+    rerun = exo("run", str(out / "scenario.toml"), "--out", str(again))
+    assert rerun.returncode == 0, rerun.stderr
+    assert (again / "trace.csv").read_text() == (out / "trace.csv").read_text()
+
+
+@pytest.mark.parametrize(
+    ("arguments", "named"),
+    [
+        (["--set", "sensor.delay=-0.5"], "sensor.delay"),
+        (["--set", "sensor.dleay=0.5"], "sensor.dleay"),
+        (["--set", "duration=abc"], "duration"),
+        (["--set", "controller.kind=lqr"], "controller.kind"),
+        (["--set", "reference.amplitude=[1, 2]"], "reference.amplitude"),
+        (["--set", "plant.hydraulics.area_1=0"], "plant.hydraulics.area_1"),
+        (
+            ["--set", "controller.nominal.hydraulics.density=-1"],
+            "controller.nominal.hydraulics.density",
+        ),
+    ],
+)
+def test_bad_input_exits_2_with_one_line_naming_the_key(tmp_path, arguments, named):
+    out = tmp_path / "out"
+    result = exo("run", "paper-bench", *arguments, "--out", str(out))
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and named in lines[0], result.stderr
+    assert not out.exists()
+
+
+def test_unknown_scenario_exits_2(tmp_path):
+    result = exo("run", "no-such-scenario", "--out", str(tmp_path / "x"))
+    assert result.returncode == 2
+    assert len(result.stderr.strip().splitlines()) == 1
+    assert "no-such-scenario" in result.stderr
+
+
+def test_show_prints_a_resolved_scenario_that_loads_again(tmp_path):
+    result = exo("show", "paper-bench", "--set", "sensor.delay=0.8")
+    assert result.returncode == 0, result.stderr
+    path = tmp_path / "resolved.toml"
+    path.write_text(result.stdout)
+    from exo import scenario
+
+    resolved = scenario.load(str(path))
+    assert resolved.sensor.delay == 0.8
+    assert resolved.controller.observer.delays == [0.8, 0.8]
+    assert resolved.controller.observer.gain[0] == pytest.approx(0.37 / 0.8)

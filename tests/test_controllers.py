@@ -1,0 +1,143 @@
+"""Controllers alone, without MuJoCo: the SMC's reaching law, the observer's delay
+stability, the PID's anti-windup."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from controllers import observer
+from controllers.observer import ObserverGains, observer_step, past_angle
+from controllers.pid import PidGains, pid_current
+from controllers.smc import SATURATION, SlidingModeGains, sliding_mode_current
+from exo.hydraulics import HydraulicParameters
+
+INERTIA = 0.06
+HYDRAULICS = HydraulicParameters(max_valve_current=1e3)  # no saturation in these checks
+MODEL = HYDRAULICS.servo_model(INERTIA)
+GAINS = SlidingModeGains(1600.0, 80.0, 150.0, 200.0, 2.0, SATURATION)
+
+
+def servo_rates(x, current, load_torque=0.0):
+    """The servo model of DESIGN.md section 2, written out independently."""
+    h = HYDRAULICS
+    theta, omega, pressure = x
+    drop = h.supply_pressure - math.copysign(1.0, current) * pressure
+    u0 = math.sqrt(max(drop, 0.0)) * current
+    return np.array(
+        [
+            omega,
+            (h.displacement * pressure - h.damping * omega - load_torque) / INERTIA,
+            -h.psi1 * omega - h.psi2 * pressure + h.flow_gain * u0,
+        ]
+    )
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_smc_enforces_the_reaching_law(seed):
+    """dS/dt = -ks*S - K*sat(S/Phi) along the model, for any state and reference."""
+    rng = np.random.default_rng(seed)
+    x = np.array([rng.uniform(-1, 1), rng.uniform(-3, 3), rng.uniform(-2e6, 2e6)])
+    ref = rng.uniform(-1, 1, size=4) * [1, 3, 30, 300]
+    load, load_rate = rng.uniform(-20, 20), rng.uniform(-50, 50)
+    current = sliding_mode_current(*x, *ref, INERTIA, load, load_rate, MODEL, GAINS)
+    dx = servo_rates(x, current, load)
+
+    def surface(x, ref, load):
+        acceleration = servo_rates(x, 0.0, load)[1]
+        return (
+            (acceleration - ref[2])
+            + GAINS.lambda2 * (x[1] - ref[1])
+            + GAINS.lambda1 * (x[0] - ref[0])
+        )
+
+    # dS/dt by the chain rule: S is linear in x and in the reference
+    h = HYDRAULICS
+    d_acceleration = (h.displacement * dx[2] - h.damping * dx[1] - load_rate) / INERTIA
+    s_rate = (
+        d_acceleration
+        - ref[3]
+        + GAINS.lambda2 * (dx[1] - ref[2])
+        + GAINS.lambda1 * (dx[0] - ref[1])
+    )
+    s = surface(x, ref, load)
+    expected = -GAINS.reaching_gain * s - GAINS.switching_gain * np.clip(
+        s / GAINS.boundary_layer, -1, 1
+    )
+    assert s_rate == pytest.approx(expected, rel=1e-6, abs=1e-6 * abs(s) + 1e-3)
+
+
+def test_smc_current_respects_the_valve_limit():
+    limited = HydraulicParameters(max_valve_current=2.0).servo_model(INERTIA)
+    current = sliding_mode_current(
+        100.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, INERTIA, 0, 0, limited, GAINS
+    )
+    assert current == -2.0
+
+
+def test_past_angle_interpolates_the_ring_linearly():
+    gains = ObserverGains(1.0, 0.0, 0.0, 0.05, 0.05, 0.01)
+    _, history, cursor = observer.new_state(gains, angle=0.0)
+    for k in range(1, 40):  # the estimate ramps at 1 rad per step
+        observer.record_angle(history, cursor, float(k))
+    assert past_angle(history, cursor, 0.0, 0.01) == 39.0
+    assert past_angle(history, cursor, 0.05, 0.01) == pytest.approx(34.0)
+    assert past_angle(history, cursor, 0.0525, 0.01) == pytest.approx(33.75)
+    # before the first sample the estimate was at rest at its initial value
+    _, fresh, fresh_cursor = observer.new_state(gains, angle=0.3)
+    assert past_angle(fresh, fresh_cursor, 0.05, 0.01) == 0.3
+
+
+def run_observer(delay, gain_angle, duration=6.0, dt=1e-4, offset=0.1):
+    """Observer error after ``duration`` against a plant integrated by scipy."""
+
+    def current(t):
+        return 0.3 * math.sin(2 * math.pi * 0.7 * t)
+
+    truth = solve_ivp(
+        lambda t, x: servo_rates(x, current(t)),
+        (0.0, duration),
+        [0.0, 0.0, 0.0],
+        method="LSODA",
+        dense_output=True,
+        rtol=1e-10,
+        atol=[1e-12, 1e-10, 1e-3],
+        max_step=2e-4,
+    )
+    gains = ObserverGains(gain_angle, 0.0, 0.0, delay, delay, dt)
+    estimate, history, cursor = observer.new_state(gains, angle=offset)
+    errors = []
+    steps = round(duration / dt)
+    for k in range(steps):
+        t = k * dt
+        measured = truth.sol(t - delay)[0] if t >= delay else 0.0
+        observer_step(estimate, history, cursor, measured, current(t), INERTIA, 0.0, MODEL, gains)
+        errors.append(estimate[0] - truth.sol(t + dt)[0])
+    return np.abs(np.array(errors))
+
+
+def test_observer_converges_with_the_default_gain_for_a_late_measurement():
+    delay = 0.3
+    error = run_observer(delay, observer.default_gain(delay))
+    assert error[0] == pytest.approx(0.1, rel=0.01)
+    assert error[-2000:].max() < 1e-3  # s + L1*exp(-s*D): decays like exp(-t/(e*D))
+
+
+def test_observer_is_unstable_beyond_the_delay_margin():
+    delay = 0.3
+    error = run_observer(delay, 2.0 / delay)  # L1*D = 2 > pi/2
+    assert error[-2000:].max() > error[0]
+
+
+def test_pid_integral_does_not_wind_up_in_saturation():
+    gains = PidGains(
+        kp=100.0, ki=50.0, kd=0.0, velocity_feedforward=0.0, max_valve_current=1.0, timestep=0.01
+    )
+    integral = np.zeros(1)
+    for _ in range(100):  # a large error saturates the valve
+        assert pid_current(integral, 0.0, 0.0, 1.0, 0.0, gains) == 1.0
+    assert integral[0] == 0.0
+    # in the linear range it integrates the error
+    assert pid_current(integral, 0.0, 0.0, 0.001, 0.0, gains) == pytest.approx(0.1)
+    assert integral[0] == pytest.approx(0.001 * 0.01)

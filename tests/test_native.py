@@ -1,0 +1,31 @@
+"""The compiled closed loop against the Python reference: the same trace."""
+
+import numpy as np
+import pytest
+
+from exo import native, scenario, simulation
+
+pytestmark = pytest.mark.skipif(not native.available(), reason="numba unavailable")
+
+
+def assert_same_trace(the_scenario):
+    python = simulation.simulate(the_scenario, backend="python")
+    compiled = simulation.simulate(the_scenario, backend="native")
+    assert compiled.backend == "native" and python.backend == "python"
+    assert python.trace.shape == compiled.trace.shape
+    scale = np.maximum(np.max(np.abs(python.trace), axis=0), 1e-300)
+    worst = np.max(np.abs(compiled.trace - python.trace) / scale)
+    assert worst <= 1e-9
+
+
+@pytest.mark.parametrize(
+    "assignments",
+    [
+        ["controller.kind=observer-smc", "sensor.delay=0.5"],
+        ["controller.kind=smc", "sensor.delay=0.2"],
+        ["controller.kind=pid", "sensor.delay=0.05", "sensor.noise.angle=1e-3", "seed=7"],
+        ["controller.kind=open-loop", "plant.hydraulics.spool_time_constant=0.003"],
+    ],
+)
+def test_native_bench_matches_python(assignments):
+    assert_same_trace(scenario.load("paper-bench", ["duration=1.0", *assignments]))
