@@ -4,8 +4,8 @@
     omega'  = (displacement*P_L - damping*omega - T_L) / J
     P_L'    = -psi1*omega - psi2*P_L + H*u0,     u0 = sqrt(Ps - sgn(u)*P_L) * u
 
-phi1 = damping/J and phi2 = displacement/J are formed from the inertia J at hand, so a
-load model may change J with the configuration of the leg.
+phi1 = damping/J and phi2 = displacement/J are formed from the inertia J the load model
+gives (:mod:`controllers.load`), which changes with the configuration of the leg.
 """
 
 import math
@@ -17,7 +17,6 @@ from controllers.kernel import kernel
 class ServoModel(NamedTuple):
     """Nominal servo coefficients; see the module docstring for the equations."""
 
-    inertia: float  # J, kg m^2 (the fixed inertia of the paper's bench)
     damping: float  # b*R^2, N m s/rad
     displacement: float  # Omega1*R, m^3/rad (torque per pressure, N m/Pa)
     psi1: float  # gamma*Omega1*R, Pa/rad

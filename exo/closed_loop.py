@@ -16,10 +16,12 @@ from typing import NamedTuple
 import mujoco
 
 from controllers.kernel import kernel
+from controllers.load import LoadModel, hip_load
 from controllers.observer import ObserverGains, observer_step
 from controllers.pid import PidGains, pid_current
 from controllers.servo_model import ServoModel
 from controllers.smc import SlidingModeGains, sliding_mode_current
+from exo.gait import ANKLE, HIP, HIP_MOMENT, KNEE, GaitReference, joint_reference
 from exo.references import Signal, evaluate
 
 OBSERVER_SMC, SMC, PID, OPEN_LOOP = 0, 1, 2, 3
@@ -28,47 +30,57 @@ CONTROLLER_KINDS = {"observer-smc": OBSERVER_SMC, "smc": SMC, "pid": PID, "open-
 RUNNING, DIVERGED = 0, 1
 
 COLUMNS = (
-    "t",
-    "theta",
+    "t",  # s
+    "theta",  # hip angle, rad
     "theta_ref",
-    "theta_measured",
-    "theta_hat",
-    "omega",
+    "theta_measured",  # the late (and noisy) measurement the controller sees
+    "theta_hat",  # the angle the controller acts on: the observer's estimate, or measured
+    "omega",  # hip velocity, rad/s
     "omega_ref",
-    "pressure",
-    "valve_current",
-    "hip_torque",
+    "pressure",  # load pressure P_L, Pa
+    "valve_current",  # V
+    "hip_torque",  # the servo's torque Omega1*R*P_L, N m
+    "knee",  # rad
+    "ankle",  # rad
+    "knee_ref",
+    "ankle_ref",
+    "load_torque",  # the controller's model of the leg's load T_L, N m
+    "wearer_torque",  # the wearer's own hip torque, N m
 )
 (
-    COL_T,
-    COL_THETA,
-    COL_THETA_REF,
-    COL_THETA_MEASURED,
-    COL_THETA_HAT,
-    COL_OMEGA,
-    COL_OMEGA_REF,
-    COL_PRESSURE,
-    COL_VALVE_CURRENT,
-    COL_HIP_TORQUE,
-) = range(len(COLUMNS))
+    COL_T, COL_THETA, COL_THETA_REF, COL_THETA_MEASURED, COL_THETA_HAT, COL_OMEGA, COL_OMEGA_REF,
+    COL_PRESSURE, COL_VALVE_CURRENT, COL_HIP_TORQUE, COL_KNEE, COL_ANKLE, COL_KNEE_REF,
+    COL_ANKLE_REF, COL_LOAD_TORQUE, COL_WEARER_TORQUE,
+) = range(len(COLUMNS))  # fmt: skip
 
 
 class LoopConfig(NamedTuple):
-    """Everything constant during a rollout: controller, reference and model addresses."""
+    """Everything constant during a rollout: controller, references and model addresses."""
 
     controller: int  # one of CONTROLLER_KINDS
-    model: ServoModel  # the controller's nominal model
+    model: ServoModel  # the controller's nominal servo
+    load: LoadModel  # the controller's nominal load
     smc: SlidingModeGains
     observer: ObserverGains
     pid: PidGains
-    reference: Signal  # hip reference, rad
+    reference: Signal  # hip reference, rad (when not a gait)
+    gait: GaitReference  # hip, knee, ankle references and wearer moment (when a gait)
+    follows_gait: bool  # the hip reference is ``gait``'s
     current: Signal  # open-loop valve current, V
     valve_actuator: int  # ctrl index of the hydraulic actuator
+    knee_actuator: int  # ctrl index of the wearer's knee servo; -1: none (the bench)
+    ankle_actuator: int
+    knee_lead: float  # s: the servo target leads by kv/kp * velocity (velocity feedforward)
+    ankle_lead: float
+    wearer_actuator: int  # ctrl index of the wearer's own hip torque; -1: none
+    wearer_torque_gain: float  # N m per N m/kg of normative moment (fraction * body mass)
     angle_sensor: int  # sensordata address of the delayed hip angle
     velocity_sensor: int  # ... delayed hip velocity
     torque_sensor: int  # ... delayed hip torque (a pressure transducer times Omega1*R)
     hip_qpos: int  # qpos address of the hip, for the log
     hip_qvel: int
+    knee_qpos: int  # -1: none
+    ankle_qpos: int
     pressure_act: int  # act address of P_L
     plant_displacement: float  # the plant's Omega1*R, m^3/rad: hip torque per pressure
     timestep: float  # s
@@ -84,6 +96,7 @@ class LoopState(NamedTuple):
     cursor: object  # int64[1]
     integral: object  # float64[1]: PID error integral
     noise: object  # float64[steps, 3]: measurement noise per step (or empty)
+    last: object  # float64[len(COLUMNS)]: this step's controller quantities, for the log
 
 
 def physics_step1(model, data):
@@ -98,9 +111,10 @@ def physics_step2(model, data):
 
 @kernel
 def control_step(t, step, sensordata, ctrl, cfg, state):
-    """Compute and write the valve current at time t; return (theta_measured, theta_hat,
-    reference, reference velocity)."""
-    model = cfg.model
+    """Compute and write the valve current (and the wearer's servo targets) at time t.
+
+    The quantities the log wants from the controller go to ``state.last``.
+    """
     angle = sensordata[cfg.angle_sensor]
     velocity = sensordata[cfg.velocity_sensor]
     pressure = sensordata[cfg.torque_sensor] / cfg.plant_displacement
@@ -108,24 +122,47 @@ def control_step(t, step, sensordata, ctrl, cfg, state):
         angle += state.noise[step, 0]
         velocity += state.noise[step, 1]
         pressure += state.noise[step, 2]
-    ref, ref1, ref2, ref3 = evaluate(cfg.reference, t)
-    kind = cfg.controller
+    knee, knee1, knee2 = 0.0, 0.0, 0.0
+    ankle, ankle1, ankle2 = 0.0, 0.0, 0.0
+    if cfg.follows_gait:
+        ref, ref1, ref2, ref3 = joint_reference(cfg.gait, HIP, t)
+        knee, knee1, knee2, _ = joint_reference(cfg.gait, KNEE, t)
+        ankle, ankle1, ankle2, _ = joint_reference(cfg.gait, ANKLE, t)
+    else:
+        ref, ref1, ref2, ref3 = evaluate(cfg.reference, t)
+    wearer = 0.0
+    if cfg.knee_actuator >= 0:
+        ctrl[cfg.knee_actuator] = knee + cfg.knee_lead * knee1
+        ctrl[cfg.ankle_actuator] = ankle + cfg.ankle_lead * ankle1
+    if cfg.wearer_actuator >= 0 and cfg.follows_gait:
+        wearer = cfg.wearer_torque_gain * joint_reference(cfg.gait, HIP_MOMENT, t)[0]
+        ctrl[cfg.wearer_actuator] = wearer
+
+    model = cfg.model
     estimate = state.estimate
+    kind = cfg.controller
+    load_torque = 0.0
     if kind == OBSERVER_SMC:
         theta_hat = estimate[0]
+        inertia, load_torque, load_rate = hip_load(
+            cfg.load, estimate[0], estimate[1], knee, knee1, knee2, ankle, ankle1, ankle2
+        )
         current = sliding_mode_current(
             estimate[0], estimate[1], estimate[2], ref, ref1, ref2, ref3,
-            model.inertia, 0.0, 0.0, model, cfg.smc,
+            inertia, load_torque, load_rate, model, cfg.smc,
         )  # fmt: skip
         observer_step(
-            estimate, state.history, state.cursor, angle, current, model.inertia, 0.0, model,
+            estimate, state.history, state.cursor, angle, current, inertia, load_torque, model,
             cfg.observer,
         )  # fmt: skip
     elif kind == SMC:
         theta_hat = angle
+        inertia, load_torque, load_rate = hip_load(
+            cfg.load, angle, velocity, knee, knee1, knee2, ankle, ankle1, ankle2
+        )
         current = sliding_mode_current(
-            angle, velocity, pressure, ref, ref1, ref2, ref3, model.inertia, 0.0, 0.0, model,
-            cfg.smc,
+            angle, velocity, pressure, ref, ref1, ref2, ref3, inertia, load_torque, load_rate,
+            model, cfg.smc,
         )  # fmt: skip
     elif kind == PID:
         theta_hat = angle
@@ -136,7 +173,17 @@ def control_step(t, step, sensordata, ctrl, cfg, state):
     limit = model.max_valve_current
     current = min(max(current, -limit), limit)
     ctrl[cfg.valve_actuator] = current
-    return angle, theta_hat, ref, ref1
+
+    last = state.last
+    last[COL_THETA_REF] = ref
+    last[COL_THETA_MEASURED] = angle
+    last[COL_THETA_HAT] = theta_hat
+    last[COL_OMEGA_REF] = ref1
+    last[COL_VALVE_CURRENT] = current
+    last[COL_KNEE_REF] = knee
+    last[COL_ANKLE_REF] = ankle
+    last[COL_LOAD_TORQUE] = load_torque
+    last[COL_WEARER_TORQUE] = wearer
 
 
 @kernel
@@ -144,29 +191,30 @@ def run_steps(
     model, data, qpos, qvel, act, ctrl, sensordata, t, first_step, steps, cfg, state, log, row
 ):
     """Run up to ``steps`` closed-loop steps from time t (s), logging every ``log_every``
-    steps into ``log`` from ``row`` on.
+    steps into ``log`` (columns :data:`COLUMNS`) from ``row`` on.
 
     Returns (steps done, rows written, status); stops early as DIVERGED when the state is
     no longer finite or |theta| exceeds the divergence angle.
     """
     dt = cfg.timestep
+    last = state.last
     for k in range(steps):
         physics_step1(model, data)
-        measured, theta_hat, ref, ref1 = control_step(t, k, sensordata, ctrl, cfg, state)
+        control_step(t, k, sensordata, ctrl, cfg, state)
         theta = qpos[cfg.hip_qpos]
         omega = qvel[cfg.hip_qvel]
         pressure = act[cfg.pressure_act]
         if (first_step + k) % cfg.log_every == 0 and row < log.shape[0]:
-            log[row, COL_T] = t
-            log[row, COL_THETA] = theta
-            log[row, COL_THETA_REF] = ref
-            log[row, COL_THETA_MEASURED] = measured
-            log[row, COL_THETA_HAT] = theta_hat
-            log[row, COL_OMEGA] = omega
-            log[row, COL_OMEGA_REF] = ref1
-            log[row, COL_PRESSURE] = pressure
-            log[row, COL_VALVE_CURRENT] = ctrl[cfg.valve_actuator]
-            log[row, COL_HIP_TORQUE] = pressure * cfg.plant_displacement
+            last[COL_T] = t
+            last[COL_THETA] = theta
+            last[COL_OMEGA] = omega
+            last[COL_PRESSURE] = pressure
+            last[COL_HIP_TORQUE] = pressure * cfg.plant_displacement
+            if cfg.knee_qpos >= 0:
+                last[COL_KNEE] = qpos[cfg.knee_qpos]
+                last[COL_ANKLE] = qpos[cfg.ankle_qpos]
+            for column in range(log.shape[1]):
+                log[row, column] = last[column]
             row += 1
         if not (math.isfinite(theta) and math.isfinite(omega) and math.isfinite(pressure)):
             return k, row, DIVERGED

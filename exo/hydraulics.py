@@ -104,10 +104,9 @@ class HydraulicParameters(BaseModel):
         """Hydraulic natural frequency sqrt(phi2*psi1) of the linearised servo, rad/s."""
         return math.sqrt(self.phi2(inertia) * self.psi1)
 
-    def servo_model(self, inertia):
-        """The coefficients a controller assumes for these hydraulics on inertia J (kg m^2)."""
+    def servo_model(self):
+        """The servo coefficients a controller assumes for these hydraulics."""
         return ServoModel(
-            inertia=float(inertia),
             damping=self.damping,
             displacement=self.displacement,
             psi1=self.psi1,

@@ -20,6 +20,7 @@ from controllers.kernel import kernel
 
 STEP, SINE, CHIRP, CONSTANT = 0, 1, 2, 3
 SIGNAL_KINDS = {"step": STEP, "sine": SINE, "chirp": CHIRP, "constant": CONSTANT}
+PERIODIC_KINDS = ("gait", "sit-to-stand")  # references from exo.gait, not signals
 
 
 class Signal(NamedTuple):

@@ -47,6 +47,32 @@ class SignalSettings(_Section):
     offset: float = Field(0.0, description="constant added, rad or V")
 
 
+class ReferenceSettings(SignalSettings):
+    """The hip reference: a test signal, the normative gait or a sit-to-stand-like task."""
+
+    kind: Literal["step", "sine", "chirp", "constant", "gait", "sit-to-stand"] = Field(
+        "step", description="step (pre-filtered), sine, chirp, constant, gait or sit-to-stand"
+    )
+    stride_time: float = Field(
+        1.1, gt=0.3, le=20, description="gait stride time (sit-to-stand: cycle time), s"
+    )
+    amplitude_scale: float = Field(
+        1.0, ge=0, le=2, description="scale of the gait's joint excursions about their means"
+    )
+    pelvic_tilt: float = Field(
+        10.0, ge=-30, le=30, description="pelvic tilt removed from the gait's hip angle, deg"
+    )
+    ramp_time: float | None = Field(
+        None, gt=0, description="ramp-in from rest into the gait, s; default one stride"
+    )
+    sit_angles: list[float] = Field(
+        [80.0, 90.0, 10.0],
+        min_length=3,
+        max_length=3,
+        description="sit-to-stand hip, knee, ankle angles when seated, deg",
+    )
+
+
 class NoiseSettings(_Section):
     """Standard deviations of the Gaussian measurement noise (0 = none)."""
 
@@ -102,6 +128,36 @@ class PidSettings(_Section):
     )
 
 
+class SubjectSettings(_Section):
+    """The wearer whose leg the anthropometric tables scale."""
+
+    height: float = Field(1.75, ge=1.2, le=2.2, description="stature, m")
+    mass: float = Field(75.0, ge=30, le=160, description="body mass, kg")
+    table: Literal["winter", "deleva"] = Field(
+        "winter", description="anthropometric table: winter (Dempster) or deleva"
+    )
+
+
+class ExoSettings(_Section):
+    """The exoskeleton's moving parts on the thigh."""
+
+    link_mass: float = Field(1.5, ge=0, le=10, description="thigh link, kg")
+    cuff_mass: float = Field(0.5, ge=0, le=5, description="thigh cuff, kg")
+    rotor_inertia: float = Field(
+        0.005, ge=0, le=0.5, description="actuator rotor on the hip axis, kg m^2"
+    )
+
+
+class WearerSettings(_Section):
+    """What the wearer does: knee and ankle follow the gait; an optional own hip torque."""
+
+    hip_torque_fraction: float = Field(
+        0.0, ge=0, le=2, description="the wearer's hip torque as a fraction of the normative moment"
+    )
+    knee_stiffness: float = Field(1e4, gt=0, le=1e6, description="knee servo stiffness, N m/rad")
+    ankle_stiffness: float = Field(2e3, gt=0, le=1e6, description="ankle servo stiffness, N m/rad")
+
+
 NominalHydraulics = create_model(
     "NominalHydraulics",
     __base__=_Section,
@@ -113,10 +169,25 @@ NominalHydraulics = create_model(
 )
 
 
+NominalExo = create_model(
+    "NominalExo",
+    __base__=_Section,
+    __doc__="What the controller believes of the exoskeleton; unset keys equal the plant's.",
+    **{
+        name: (Annotated[float | None, *info.metadata], Field(None, description=info.description))
+        for name, info in ExoSettings.model_fields.items()
+    },
+)
+
+
 class NominalSettings(_Section):
     """The controller's nominal model; unset keys equal the plant's (mismatch studies)."""
 
-    inertia: float | None = Field(None, gt=0, description="rotor inertia J, kg m^2")
+    inertia: float | None = Field(None, gt=0, description="bench rotor inertia J, kg m^2")
+    leg_mass_scale: float | None = Field(
+        None, gt=0, le=3, description="the leg's segment masses the controller believes, x table"
+    )
+    exo: NominalExo = NominalExo()
     hydraulics: NominalHydraulics = NominalHydraulics()
 
 
@@ -135,6 +206,10 @@ class ControllerSettings(_Section):
         SignalSettings(kind="sine", amplitude=0.5, frequency=2.0),
         description="open-loop valve current signal, V",
     )
+    load_model: Literal["leg", "none"] = Field(
+        "leg",
+        description="leg: the nominal leg's inertia and gravity; none: the paper's fixed J",
+    )
     nominal: NominalSettings = NominalSettings()
 
 
@@ -142,13 +217,28 @@ class PlantSettings(_Section):
     """The simulated plant."""
 
     inertia: float = Field(0.06, gt=0, description="bench rotor inertia J, kg m^2")
+    leg_mass_scale: float = Field(
+        1.0, gt=0, le=3, description="the real leg's segment masses, x the table's"
+    )
+    initial_angle: float | None = Field(
+        None,
+        ge=-3.15,
+        le=3.15,
+        description="hip angle at rest at t = 0, rad; default: the gait's first sample, or 0",
+    )
+    exo: ExoSettings = ExoSettings()
     hydraulics: HydraulicParameters = HydraulicParameters()
 
 
 class MetricsSettings(_Section):
     """How the run is scored."""
 
-    start: float = Field(1.0, ge=0, description="errors are scored from this time on, s")
+    start: float | None = Field(
+        None,
+        ge=0,
+        description="errors are scored from this time on, s; default 1 s, "
+        "or the strides after the first",
+    )
     divergence_angle: float = Field(
         6.3, gt=0, description="|theta| beyond this stops the run as diverged, rad"
     )
@@ -158,7 +248,9 @@ class Scenario(_Section):
     """A complete scenario; see the module docstring."""
 
     description: str = Field("", description="one line saying what the scenario shows")
-    model: Literal["paper-bench"] = Field("paper-bench", description="the MuJoCo model")
+    model: Literal["paper-bench", "hip-exo"] = Field(
+        "paper-bench", description="paper-bench (fixed J, no gravity) or hip-exo (the leg)"
+    )
     duration: float = Field(5.0, gt=0, le=3600, description="simulated time, s")
     timestep: float = Field(1e-4, gt=0, le=1e-3, description="physics and control step, s")
     log_rate: float = Field(1000.0, gt=0, le=1e5, description="trace rows per second, Hz")
@@ -166,9 +258,11 @@ class Scenario(_Section):
     backend: Literal["auto", "native", "python"] = Field(
         "auto", description="auto: native when numba works, else python"
     )
+    subject: SubjectSettings = SubjectSettings()
+    wearer: WearerSettings = WearerSettings()
     plant: PlantSettings = PlantSettings()
     sensor: SensorSettings = SensorSettings()
-    reference: SignalSettings = SignalSettings()
+    reference: ReferenceSettings = ReferenceSettings()
     controller: ControllerSettings = ControllerSettings()
     metrics: MetricsSettings = MetricsSettings()
 
@@ -178,9 +272,25 @@ class Scenario(_Section):
         nominal = self.controller.nominal
         if nominal.inertia is None:
             nominal.inertia = self.plant.inertia
-        for name, value in self.plant.hydraulics.model_dump().items():
-            if getattr(nominal.hydraulics, name) is None:
-                setattr(nominal.hydraulics, name, value)
+        if nominal.leg_mass_scale is None:
+            nominal.leg_mass_scale = self.plant.leg_mass_scale
+        for section, plant in (
+            (nominal.hydraulics, self.plant.hydraulics),
+            (nominal.exo, self.plant.exo),
+        ):
+            for name, value in plant.model_dump().items():
+                if getattr(section, name) is None:
+                    setattr(section, name, value)
+        reference = self.reference
+        if reference.ramp_time is None:
+            reference.ramp_time = reference.stride_time
+        if self.metrics.start is None:  # the strides after the first, or after 1 s
+            if reference.kind == "gait":
+                self.metrics.start = max(reference.ramp_time, reference.stride_time)
+            elif reference.kind == "sit-to-stand":
+                self.metrics.start = reference.stride_time
+            else:
+                self.metrics.start = 1.0
         observer = self.controller.observer
         if not observer.delays:
             observer.delays = [self.sensor.delay, self.sensor.delay]
@@ -296,4 +406,4 @@ def load(name_or_path, assignments=()):
 
 def to_toml(scenario):
     """The fully resolved scenario as TOML text."""
-    return tomli_w.dumps(scenario.model_dump(mode="json"))
+    return tomli_w.dumps(scenario.model_dump(mode="json", exclude_none=True))

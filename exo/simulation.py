@@ -12,15 +12,18 @@ import mujoco
 import numpy as np
 
 from controllers import observer
+from controllers.load import LEG, NONE, LegModel, LoadModel, hip_load
 from controllers.observer import ObserverGains
 from controllers.pid import PidGains
 from controllers.smc import SATURATION, SIGN, SlidingModeGains
-from exo import closed_loop, models, native
+from exo import closed_loop, gait, leg, models, native
 from exo.actuator import hydraulic_callback
-from exo.closed_loop import CONTROLLER_KINDS, DIVERGED, LoopConfig, LoopState
-from exo.references import SIGNAL_KINDS, Signal
+from exo.closed_loop import COLUMNS, CONTROLLER_KINDS, DIVERGED, LoopConfig, LoopState
+from exo.gait import ANKLE, GAIT, HIP, KNEE, SIT_TO_STAND, GaitReference, joint_reference
+from exo.references import CONSTANT, PERIODIC_KINDS, SIGNAL_KINDS, Signal
 
 CHUNK_STEPS = 5000  # steps per call into the loop: bounds the noise buffer, keeps Ctrl-C prompt
+EMPTY_LEG = LegModel(*([0.0] * len(LegModel._fields)))  # the bench: no segments
 
 
 @dataclasses.dataclass
@@ -47,7 +50,7 @@ class Rollout:
 def signal(settings):
     """The kernel Signal of a SignalSettings."""
     return Signal(
-        kind=SIGNAL_KINDS[settings.kind],
+        kind=SIGNAL_KINDS.get(settings.kind, CONSTANT),  # gaits come from GaitReference
         amplitude=settings.amplitude,
         frequency=settings.frequency,
         frequency_end=settings.frequency_end,
@@ -58,19 +61,67 @@ def signal(settings):
     )
 
 
+def plant_model(scenario):
+    """The compiled MjModel of the scenario's plant, its sensors delayed."""
+    if scenario.model == "hip-exo":
+        return leg.plant_spec(scenario).compile()
+    return models.bench_spec(scenario).compile()
+
+
+def load_model(scenario):
+    """The controller's load model: the nominal leg, or the fixed inertia J of the paper."""
+    if scenario.model != "hip-exo":
+        return LoadModel(kind=NONE, leg=EMPTY_LEG, inertia=scenario.controller.nominal.inertia)
+    nominal_leg = leg.leg_model(leg.nominal_model(scenario))
+    if scenario.controller.load_model == "leg":
+        return LoadModel(kind=LEG, leg=nominal_leg, inertia=0.0)
+    # the paper's controller: a fixed J, the nominal leg's inertia standing, and no load
+    standing = hip_load(LoadModel(LEG, nominal_leg, 0.0), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    return LoadModel(kind=NONE, leg=nominal_leg, inertia=standing[0])
+
+
+def gait_reference(scenario):
+    """The GaitReference of the scenario (a placeholder when the reference is no gait)."""
+    reference = scenario.reference
+    return GaitReference(
+        kind=SIT_TO_STAND if reference.kind == "sit-to-stand" else GAIT,
+        coefficients=gait.coefficients(reference.pelvic_tilt),
+        stride_time=reference.stride_time,
+        ramp_time=reference.ramp_time,
+        amplitude_scale=reference.amplitude_scale,
+        sit_angles=np.radians(np.array(reference.sit_angles, dtype=float)),
+    )
+
+
 def loop_config(scenario, model):
-    """The LoopConfig of a scenario on its compiled model."""
+    """The LoopConfig of a scenario on its compiled plant model."""
     ctl = scenario.controller
     nominal = scenario.nominal_hydraulics()
-    servo = nominal.servo_model(scenario.controller.nominal.inertia)
     delay_1, delay_2 = ctl.observer.delays
     hip = model.joint(models.HIP_JOINT)
     valve = model.actuator(models.HIP_ACTUATOR)
     sensor_adr = {name: int(model.sensor(name).adr[0]) for name in models.DELAYED_SENSORS}
     log_every = max(1, round(1.0 / (scenario.log_rate * scenario.timestep)))
+    on_leg = scenario.model == "hip-exo"
+
+    def actuator(name):
+        return int(model.actuator(name).id) if on_leg else -1
+
+    def joint_qpos(name):
+        return int(model.joint(name).qposadr[0]) if on_leg else -1
+
+    def servo_lead(name):
+        """kv/kp of a position servo, s: its target leads by that times the velocity."""
+        if not on_leg:
+            return 0.0
+        servo = model.actuator(name)
+        return float(-servo.biasprm[2] / servo.gainprm[0])
+
+    wearer_gain = scenario.wearer.hip_torque_fraction * scenario.subject.mass
     return LoopConfig(
         controller=CONTROLLER_KINDS[ctl.kind],
-        model=servo,
+        model=nominal.servo_model(),
+        load=load_model(scenario),
         smc=SlidingModeGains(
             lambda1=ctl.smc.lambda1,
             lambda2=ctl.smc.lambda2,
@@ -96,13 +147,23 @@ def loop_config(scenario, model):
             timestep=scenario.timestep,
         ),
         reference=signal(scenario.reference),
+        gait=gait_reference(scenario),
+        follows_gait=scenario.reference.kind in PERIODIC_KINDS,
         current=signal(ctl.current),
         valve_actuator=int(valve.id),
+        knee_actuator=actuator("knee"),
+        ankle_actuator=actuator("ankle"),
+        knee_lead=servo_lead("knee"),
+        ankle_lead=servo_lead("ankle"),
+        wearer_actuator=actuator("wearer_hip") if wearer_gain > 0 else -1,
+        wearer_torque_gain=wearer_gain,
         angle_sensor=sensor_adr["hip_angle"],
         velocity_sensor=sensor_adr["hip_velocity"],
         torque_sensor=sensor_adr["hip_torque"],
         hip_qpos=int(hip.qposadr[0]),
         hip_qvel=int(hip.dofadr[0]),
+        knee_qpos=joint_qpos("knee"),
+        ankle_qpos=joint_qpos("ankle"),
         pressure_act=int(valve.actadr[0] + valve.actnum[0] - 1),
         plant_displacement=scenario.plant.hydraulics.displacement,
         timestep=scenario.timestep,
@@ -111,13 +172,34 @@ def loop_config(scenario, model):
     )
 
 
-def initial_state(model, data, cfg, angle=0.0, pressure=0.0):
-    """Put the plant at rest at (angle rad, pressure Pa) with sensor histories that agree."""
+def initial_pose(cfg, hip=None):
+    """(hip, knee, ankle) at t = 0, rad: the gait's first sample, or standing; ``hip``
+    overrides the hip angle."""
+    pose = (0.0, 0.0, 0.0)
+    if cfg.follows_gait:
+        pose = tuple(joint_reference(cfg.gait, joint, 0.0)[0] for joint in (HIP, KNEE, ANKLE))
+    return (pose[0] if hip is None else hip, pose[1], pose[2])
+
+
+def initial_state(model, data, cfg, hip=None, pressure=None):
+    """Put the plant at rest at its initial pose (``hip`` rad overriding the hip angle),
+    the load pressure holding it against gravity unless ``pressure`` (Pa) is given; the
+    sensor histories agree with that rest. Returns (hip angle rad, pressure Pa)."""
     mujoco.mj_resetData(model, data)
-    data.qpos[cfg.hip_qpos] = angle
+    hip, knee, ankle = initial_pose(cfg, hip)
+    data.qpos[cfg.hip_qpos] = hip
+    if cfg.knee_qpos >= 0:
+        data.qpos[cfg.knee_qpos] = knee
+        data.qpos[cfg.ankle_qpos] = ankle
+        data.ctrl[cfg.knee_actuator] = knee
+        data.ctrl[cfg.ankle_actuator] = ankle
+    if pressure is None:
+        mujoco.mj_forward(model, data)
+        pressure = data.qfrc_bias[cfg.hip_qvel] / cfg.plant_displacement
     data.act[cfg.pressure_act] = pressure
+    mujoco.mj_forward(model, data)
     values = {
-        "hip_angle": angle,
+        "hip_angle": hip,
         "hip_velocity": 0.0,
         "hip_torque": pressure * cfg.plant_displacement,
     }
@@ -126,6 +208,7 @@ def initial_state(model, data, cfg, angle=0.0, pressure=0.0):
         nsample = int(model.sensor_history[sensor.id, 0])
         if nsample > 0:
             mujoco.mj_initSensorHistory(model, data, sensor.id, None, np.full(nsample, value), 0.0)
+    return hip, pressure
 
 
 def choose_backend(requested):
@@ -144,19 +227,24 @@ class ClosedLoop:
     def __init__(self, scenario, backend=None):
         self.scenario = scenario
         self.backend = choose_backend(backend or scenario.backend)
-        self.model = models.build(scenario)
+        self.model = plant_model(scenario)
         self.data = mujoco.MjData(self.model)
         self.cfg = loop_config(scenario, self.model)
         self.steps = int(round(scenario.duration / scenario.timestep))
         self.rows = self.steps // self.cfg.log_every + 1
         self.reset()
 
-    def reset(self):
-        """Back to t = 0 at rest, controller state and noise sequence included."""
+    def reset(self, pressure=None):
+        """Back to t = 0 at rest, controller state and noise sequence included; the load
+        pressure holds the leg unless ``pressure`` (Pa) is given."""
         cfg = self.cfg
-        initial_state(self.model, self.data, cfg)
-        estimate, history, cursor = observer.new_state(cfg.observer)
-        self.state = LoopState(estimate, history, cursor, np.zeros(1), np.zeros((0, 3)))
+        hip, pressure = initial_state(
+            self.model, self.data, cfg, self.scenario.plant.initial_angle, pressure
+        )
+        estimate, history, cursor = observer.new_state(cfg.observer, angle=hip, pressure=pressure)
+        self.state = LoopState(
+            estimate, history, cursor, np.zeros(1), np.zeros((0, 3)), np.zeros(len(COLUMNS))
+        )
         self.noise_std = np.array(
             [
                 self.scenario.sensor.noise.angle,
@@ -165,7 +253,7 @@ class ClosedLoop:
             ]
         )
         self.rng = np.random.default_rng(self.scenario.seed)
-        self.log = np.full((self.rows, len(closed_loop.COLUMNS)), np.nan)
+        self.log = np.full((self.rows, len(COLUMNS)), np.nan)
         self.row = 0
         self.step = 0
 
@@ -212,7 +300,7 @@ class ClosedLoop:
         )
         return Rollout(
             trace=self.log[: self.row].copy(),
-            columns=closed_loop.COLUMNS,
+            columns=COLUMNS,
             diverged=diverged,
             message=message,
             steps=self.step,

@@ -29,3 +29,15 @@ def assert_same_trace(the_scenario):
 )
 def test_native_bench_matches_python(assignments):
     assert_same_trace(scenario.load("paper-bench", ["duration=1.0", *assignments]))
+
+
+@pytest.mark.parametrize(
+    "assignments",
+    [
+        ["sensor.delay=0.5"],
+        ["sensor.delay=1.0", "controller.load_model=none", "wearer.hip_torque_fraction=0.3"],
+        ["reference.kind=sit-to-stand", "reference.stride_time=2.0", "plant.leg_mass_scale=1.2"],
+    ],
+)
+def test_native_leg_matches_python(assignments):
+    assert_same_trace(scenario.load("hip-gait", ["duration=1.5", *assignments]))

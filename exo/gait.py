@@ -1,0 +1,154 @@
+"""Gait references: the normative walking data as smooth periodic trajectories.
+
+The hip, knee and ankle angles and the hip moment of ``data/gait_normal_walking.csv``
+(Plug-in Gait normal data, 0-100 % of the cycle) are fitted with Fourier series of
+:data:`HARMONICS` harmonics, so every trajectory has analytic derivatives up to the third.
+
+- Pelvic tilt: the data's hip angle is thigh relative to pelvis and includes about 10 deg
+  of anterior pelvic tilt. On the test stand the pelvis is upright, so the hip reference
+  subtracts ``pelvic_tilt`` (default 10 deg): the thigh then moves relative to the vertical
+  as in walking, which is what gravity sees.
+- Ramp-in: from rest at the cycle's first sample, each trajectory blends into the periodic
+  gait over ``ramp_time`` (one stride by default) with a C3 smoothstep, so the first
+  stride starts without a jump in any derivative.
+- ``amplitude_scale`` scales the angles' excursions about their means.
+- The sit-to-stand-like task flexes hip, knee and ankle to their ``sit_angles`` and back
+  with C3 smoothsteps: stand 15 % of the cycle, flex 30 %, hold 15 %, extend 30 %, stand 10 %.
+"""
+
+import csv
+import functools
+import math
+import pathlib
+from typing import NamedTuple
+
+import numpy as np
+
+from controllers.kernel import kernel
+
+DATA = pathlib.Path(__file__).resolve().parent / "data" / "gait_normal_walking.csv"
+HARMONICS = 8  # residual under 0.75 deg on every joint, without high-frequency jerk
+HIP, KNEE, ANKLE, HIP_MOMENT = 0, 1, 2, 3
+GAIT, SIT_TO_STAND = 0, 1
+SIT_PHASES = (0.15, 0.45, 0.6, 0.9)  # start flexing, seated, start extending, standing
+
+
+class GaitReference(NamedTuple):
+    """Periodic joint trajectories; angles in rad, the hip moment in N m/kg (flexion +)."""
+
+    kind: int  # GAIT or SIT_TO_STAND
+    coefficients: object  # float64[4, 2, HARMONICS + 1]: joint, (cos, sin), harmonic
+    stride_time: float  # s, the period (the sit-to-stand cycle time)
+    ramp_time: float  # s
+    amplitude_scale: float
+    sit_angles: object  # float64[3]: hip, knee, ankle when seated, rad
+
+
+@functools.cache
+def normative():
+    """{column: array} of the normative gait table (2 % steps, 0 to 100 %)."""
+    with open(DATA) as handle:
+        rows = list(csv.DictReader(line for line in handle if not line.startswith("#")))
+    return {key: np.array([float(row[key]) for row in rows]) for key in rows[0]}
+
+
+def fit(values, harmonics=HARMONICS):
+    """(cos, sin) Fourier coefficients of one cycle sampled at equal steps, last = first."""
+    samples = np.asarray(values[:-1], dtype=float)
+    phase = 2 * np.pi * np.arange(samples.size) / samples.size
+    k = np.arange(harmonics + 1)
+    basis = np.hstack([np.cos(np.outer(phase, k)), np.sin(np.outer(phase, k[1:]))])
+    solution = np.linalg.lstsq(basis, samples, rcond=None)[0]
+    return solution[: harmonics + 1], np.concatenate([[0.0], solution[harmonics + 1 :]])
+
+
+def coefficients(pelvic_tilt_deg=10.0, harmonics=HARMONICS):
+    """float64[4, 2, harmonics + 1] for hip, knee, ankle (rad) and hip moment (N m/kg)."""
+    data = normative()
+    columns = (
+        np.radians(data["hip_deg"] - pelvic_tilt_deg),
+        np.radians(data["knee_deg"]),
+        np.radians(data["ankle_dorsi_deg"]),
+        -data["hip_moment_Nm_per_kg"],  # the table is extensor positive
+    )
+    return np.array([fit(column, harmonics) for column in columns])
+
+
+@kernel
+def fourier(coefficients, joint, omega, t):
+    """Value and three time derivatives of a Fourier series of base frequency omega."""
+    value = coefficients[joint, 0, 0]
+    first = 0.0
+    second = 0.0
+    third = 0.0
+    for k in range(1, coefficients.shape[2]):
+        w = k * omega
+        c = math.cos(w * t)
+        s = math.sin(w * t)
+        a = coefficients[joint, 0, k]
+        b = coefficients[joint, 1, k]
+        value += a * c + b * s
+        first += w * (b * c - a * s)
+        second -= w * w * (a * c + b * s)
+        third -= w**3 * (b * c - a * s)
+    return value, first, second, third
+
+
+@kernel
+def smoothstep(x):
+    """C3 smoothstep 35x^4 - 84x^5 + 70x^6 - 20x^7 on [0, 1] and its derivatives in x."""
+    if x <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    if x >= 1.0:
+        return 1.0, 0.0, 0.0, 0.0
+    x2 = x * x
+    x3 = x2 * x
+    value = x2 * x2 * (35.0 - 84.0 * x + 70.0 * x2 - 20.0 * x3)
+    first = x3 * (140.0 - 420.0 * x + 420.0 * x2 - 140.0 * x3)
+    second = x2 * (420.0 - 1680.0 * x + 2100.0 * x2 - 840.0 * x3)
+    third = x * (840.0 - 5040.0 * x + 8400.0 * x2 - 4200.0 * x3)
+    return value, first, second, third
+
+
+@kernel
+def sit_to_stand(angle, cycle_time, t):
+    """One joint's sit-to-stand trajectory to ``angle`` (rad) and back, and its derivatives."""
+    phase = (t % cycle_time) / cycle_time
+    rise = (SIT_PHASES[1] - SIT_PHASES[0]) * cycle_time
+    fall = (SIT_PHASES[3] - SIT_PHASES[2]) * cycle_time
+    if phase < SIT_PHASES[2]:
+        s, s1, s2, s3 = smoothstep((phase - SIT_PHASES[0]) * cycle_time / rise)
+        return angle * s, angle * s1 / rise, angle * s2 / rise**2, angle * s3 / rise**3
+    s, s1, s2, s3 = smoothstep((phase - SIT_PHASES[2]) * cycle_time / fall)
+    return angle * (1.0 - s), -angle * s1 / fall, -angle * s2 / fall**2, -angle * s3 / fall**3
+
+
+@kernel
+def joint_reference(gait, joint, t):
+    """(q, q', q'', q''') of one joint (HIP, KNEE, ANKLE or HIP_MOMENT) at time t (s)."""
+    if gait.kind == SIT_TO_STAND:
+        if joint == HIP_MOMENT:
+            return 0.0, 0.0, 0.0, 0.0
+        return sit_to_stand(gait.sit_angles[joint], gait.stride_time, t)
+    omega = 2.0 * math.pi / gait.stride_time
+    mean = gait.coefficients[joint, 0, 0]
+    g, g1, g2, g3 = fourier(gait.coefficients, joint, omega, t)
+    start = fourier(gait.coefficients, joint, omega, 0.0)[0]
+    if joint != HIP_MOMENT:
+        scale = gait.amplitude_scale
+        g, g1, g2, g3 = mean + scale * (g - mean), scale * g1, scale * g2, scale * g3
+        start = mean + scale * (start - mean)
+    if t >= gait.ramp_time:
+        return g, g1, g2, g3
+    if joint == HIP_MOMENT:
+        start = 0.0  # the wearer's torque ramps in from nothing
+    ramp = gait.ramp_time
+    s, s1, s2, s3 = smoothstep(t / ramp)
+    s1, s2, s3 = s1 / ramp, s2 / ramp**2, s3 / ramp**3
+    delta = g - start
+    return (
+        start + s * delta,
+        s1 * delta + s * g1,
+        s2 * delta + 2.0 * s1 * g1 + s * g2,
+        s3 * delta + 3.0 * s2 * g1 + 3.0 * s1 * g2 + s * g3,
+    )

@@ -1,0 +1,96 @@
+<!--
+  A human leg in a hip exoskeleton, hung from a test stand by the pelvis (sagittal plane).
+
+  Joints (all angles in radians, positive as in clinical gait data):
+    hip    thigh relative to pelvis, flexion positive        (the exoskeleton's hydraulic servo)
+    knee   shank relative to thigh, flexion positive          (the wearer: a stiff position servo)
+    ankle  foot relative to shank, dorsiflexion positive      (the wearer: a stiff position servo)
+
+  The numbers here are those of a 1.75 m, 75 kg subject from Winter's tables (see
+  exo/anthropometry.py); exo.leg rescales every segment, mass and inertia for the subject of a
+  scenario through MjSpec and rewrites the hydraulic actuator from the scenario's hydraulics.
+  Nothing collides: the stand holds the foot clear of the floor.
+-->
+<mujoco model="hip_exo">
+  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
+  <option timestep="1e-4" integrator="implicitfast"/>
+
+  <default>
+    <default class="hip_exo">
+      <geom contype="0" conaffinity="0" group="1"/>
+      <joint type="hinge" limited="true"/>
+      <default class="human">
+        <geom material="skin"/>
+      </default>
+      <default class="exo">
+        <geom material="exo"/>
+      </default>
+      <default class="wearer_servo">
+        <position dampratio="1" inheritrange="1"/>
+      </default>
+    </default>
+  </default>
+
+  <asset>
+    <material name="skin" rgba=".85 .68 .56 1"/>
+    <material name="exo" rgba=".18 .2 .24 1" specular=".6" shininess=".6"/>
+    <material name="accent" rgba=".9 .45 .1 1"/>
+  </asset>
+
+  <worldbody>
+    <body name="pelvis" pos="0 0 0.97" childclass="hip_exo">
+      <inertial pos="0 0 0.08" mass="10" diaginertia="0.1 0.1 0.1"/>
+      <geom name="pelvis" class="human" type="ellipsoid" size=".1 .16 .09" pos="-.01 .09 .08"/>
+      <geom name="exo_housing" class="exo" type="cylinder" size=".075 .035" pos="0 -.1 0"
+            quat="0.7071068 0.7071068 0 0"/>
+      <geom name="exo_housing_cap" type="cylinder" size=".03 .037" pos="0 -.1 0"
+            quat="0.7071068 0.7071068 0 0" material="accent"/>
+      <body name="thigh">
+        <joint name="hip" axis="0 -1 0" range="-0.524 2.094" damping="3.06"/>
+        <inertial pos="0 0 -0.1856" mass="7.5" diaginertia="0.14384 0.14384 0.0138"/>
+        <geom name="thigh" class="human" type="capsule" size=".065" fromto="0 0 -.02 0 0 -.41"/>
+        <body name="exo_link" pos="0 -.1 0">
+          <inertial pos="0 0 -0.19" mass="1.5" diaginertia="0.02 0.02 0.001"/>
+          <geom name="exo_link" class="exo" type="box" size=".018 .012 .17" pos="0 0 -.19"/>
+        </body>
+        <body name="exo_cuff" pos="0 0 -0.26">
+          <inertial pos="0 0 0" mass="0.5" diaginertia="0.002 0.002 0.003"/>
+          <geom name="exo_cuff" class="exo" type="cylinder" size=".08 .04" rgba=".18 .2 .24 .85"/>
+        </body>
+        <body name="shank" pos="0 0 -0.4287">
+          <joint name="knee" axis="0 1 0" range="-0.087 2.443"/>
+          <inertial pos="0 0 -0.1864" mass="3.487" diaginertia="0.05895 0.05895 0.0058"/>
+          <geom name="shank" class="human" type="capsule" size=".05" fromto="0 0 -.01 0 0 -.42"/>
+          <body name="foot" pos="0 0 -0.4305">
+            <joint name="ankle" axis="0 -1 0" range="-0.524 0.524"/>
+            <inertial pos="0.1286 0 -0.0341" mass="1.088" diaginertia="0.01736 0.01736 0.0015"/>
+            <geom name="foot" class="human" type="box" size=".133 .045 .034" pos=".08 0 -.034"/>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+
+  <actuator>
+    <!-- the exoskeleton's rotary hydraulic servo: activation P_L (Pa), force Omega1*R*P_L -->
+    <general name="hip" joint="hip" dyntype="user" gaintype="fixed" gainprm="1.44e-5"
+             biastype="none" ctrlrange="-10 10" actrange="-1.02e7 5e6"/>
+    <!-- the wearer: knee and ankle follow the gait through stiff position servos -->
+    <position name="knee" class="wearer_servo" joint="knee" kp="10000"/>
+    <position name="ankle" class="wearer_servo" joint="ankle" kp="2000"/>
+    <!-- the wearer's own hip torque (N m, flexion positive), a disturbance to the exo -->
+    <motor name="wearer_hip" joint="hip" ctrlrange="-300 300"/>
+  </actuator>
+
+  <sensor>
+    <jointpos name="hip_angle" joint="hip"/>
+    <jointvel name="hip_velocity" joint="hip"/>
+    <actuatorfrc name="hip_torque" actuator="hip"/>
+  </sensor>
+
+  <keyframe>
+    <key name="stand" qpos="0 0 0"/>
+    <key name="heel_strike" qpos="0.410 0.007 0.035"/>
+    <key name="seated" qpos="1.396 1.571 0.175"/>
+  </keyframe>
+</mujoco>

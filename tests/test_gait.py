@@ -1,0 +1,83 @@
+"""Gait references: the fit reproduces the normative data, derivatives are consistent,
+the ramp-in starts at rest, and sit-to-stand reaches its angles."""
+
+import math
+
+import numpy as np
+import pytest
+
+from exo import gait
+
+TILT = 10.0
+COEFFICIENTS = gait.coefficients(TILT)
+
+
+def reference(kind=gait.GAIT, stride=1.1, ramp=1.1, scale=1.0, sit=(1.4, 1.57, 0.17)):
+    return gait.GaitReference(kind, COEFFICIENTS, stride, ramp, scale, np.array(sit))
+
+
+@pytest.mark.parametrize(
+    ("joint", "column", "offset"),
+    [
+        (gait.HIP, "hip_deg", -TILT),
+        (gait.KNEE, "knee_deg", 0.0),
+        (gait.ANKLE, "ankle_dorsi_deg", 0.0),
+    ],
+)
+def test_fourier_fit_reproduces_the_normative_angles(joint, column, offset):
+    data = gait.normative()
+    steady = reference(ramp=1e-9, stride=1.0)
+    fitted = [
+        math.degrees(gait.joint_reference(steady, joint, p / 100)[0]) for p in data["percent_gait"]
+    ]
+    np.testing.assert_allclose(fitted, data[column] + offset, atol=1.0)
+
+
+def test_hip_moment_is_flexion_positive():
+    data = gait.normative()
+    steady = reference(ramp=1e-9, stride=1.0)
+    at_push_off = gait.joint_reference(steady, gait.HIP_MOMENT, 0.56)[0]
+    assert at_push_off == pytest.approx(-data["hip_moment_Nm_per_kg"][28], abs=0.1)
+
+
+@pytest.mark.parametrize("joint", [gait.HIP, gait.KNEE, gait.ANKLE])
+@pytest.mark.parametrize("order", [1, 2, 3])
+def test_derivatives_through_ramp_and_gait_match_finite_differences(joint, order):
+    ref = reference(scale=0.8)
+    h = 1e-5
+    for t in np.linspace(0.05, 3.0, 40):
+        analytic = gait.joint_reference(ref, joint, t)[order]
+        numeric = (
+            gait.joint_reference(ref, joint, t + h)[order - 1]
+            - gait.joint_reference(ref, joint, t - h)[order - 1]
+        ) / (2 * h)
+        assert analytic == pytest.approx(numeric, rel=1e-4, abs=1e-3 * 10**order)
+
+
+def test_ramp_in_starts_at_rest_at_the_first_sample():
+    ref = reference()
+    start = gait.joint_reference(ref, gait.HIP, 0.0)
+    assert start[0] == pytest.approx(math.radians(gait.normative()["hip_deg"][0] - TILT), abs=0.02)
+    assert start[1:] == (0.0, 0.0, 0.0)
+    # after the ramp the reference is periodic with the stride
+    later = gait.joint_reference(ref, gait.HIP, 1.5)
+    one_stride_on = gait.joint_reference(ref, gait.HIP, 2.6)
+    assert later == pytest.approx(one_stride_on, rel=1e-9, abs=1e-9)
+
+
+def test_amplitude_scale_shrinks_the_excursion_about_the_mean():
+    full, half = reference(ramp=1e-9), reference(ramp=1e-9, scale=0.5)
+    ts = np.linspace(0, 1.1, 200)
+    span = np.ptp([gait.joint_reference(full, gait.HIP, t)[0] for t in ts])
+    half_span = np.ptp([gait.joint_reference(half, gait.HIP, t)[0] for t in ts])
+    assert half_span == pytest.approx(0.5 * span, rel=1e-9)
+
+
+def test_sit_to_stand_reaches_its_angles_and_returns():
+    ref = reference(kind=gait.SIT_TO_STAND, stride=6.0)
+    assert gait.joint_reference(ref, gait.HIP, 0.0) == (0.0, 0.0, 0.0, 0.0)
+    seated = gait.joint_reference(ref, gait.KNEE, 0.5 * 6.0)
+    assert seated == pytest.approx((1.57, 0.0, 0.0, 0.0))
+    assert gait.joint_reference(ref, gait.HIP, 5.9)[0] == pytest.approx(0.0)
+    rising = [gait.joint_reference(ref, gait.HIP, t)[1] for t in np.linspace(0.9, 2.7, 50)]
+    assert min(rising) >= 0.0
