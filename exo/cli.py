@@ -1,17 +1,31 @@
-"""The ``exo`` command line."""
+"""The ``exo`` command line.
+
+Exit codes: 0 success, 2 bad input (one line on stderr names the problem), 3 the run
+diverged (its files are written), 4 rendering failed (the other files are written),
+130 interrupted (finished work is kept).
+"""
 
 import argparse
+import pathlib
 import sys
 
-from exo import files, runs, scenario
+from exo import files, scenario
 
 EXIT_USAGE = 2
 EXIT_DIVERGED = 3
+EXIT_RENDERING = 4
+EXIT_INTERRUPTED = 130
 
 
-def _add_scenario_arguments(parser):
+class RenderingFailed(RuntimeError):
+    """Rendering failed after the run's other files were written."""
+
+
+def _scenario_arguments(parser):
     parser.add_argument(
-        "scenario", help="a built-in scenario name (see 'exo scenarios') or a .toml file"
+        "scenario",
+        help="a built-in scenario name (see 'exo scenarios'), a .toml file, or a run "
+        "folder's scenario.toml",
     )
     parser.add_argument(
         "--set",
@@ -19,25 +33,102 @@ def _add_scenario_arguments(parser):
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="override a scenario key, value in TOML syntax (e.g. sensor.delay=1.0, in s)",
+        help="override a scenario key, value in TOML syntax, SI units (e.g. sensor.delay=1.0 "
+        "for a 1 s delay); repeatable; 'exo show SCENARIO' lists every key",
     )
+
+
+def _video_arguments(parser):
+    parser.add_argument("--fps", type=int, default=30, help="video frames per simulated second")
+    parser.add_argument("--width", type=int, default=640, help="video width, pixels (even)")
+    parser.add_argument("--height", type=int, default=480, help="video height, pixels (even)")
+    parser.add_argument("--camera", default="side", help="model camera to render from")
+    parser.add_argument(
+        "--no-overlay", dest="overlay", action="store_false",
+        help="no text overlay (time, delay, error, pressure)",
+    )  # fmt: skip
+
+
+def _check_video_arguments(args):
+    if not 1 <= args.fps <= 240:
+        raise scenario.ScenarioError(f"--fps must be within 1..240, got {args.fps}")
+    for name in ("width", "height"):
+        value = getattr(args, name)
+        if not 16 <= value <= 4096 or value % 2:
+            raise scenario.ScenarioError(f"--{name} must be even and within 16..4096, got {value}")
+
+
+def _render(run_dir, path, args):
+    from exo import video
+
+    try:
+        frames = video.render_run_folder(
+            run_dir, path, args.width, args.height, args.fps, args.camera, args.overlay
+        )
+    except video.RenderingError as failure:
+        raise RenderingFailed(str(failure)) from None
+    return frames
 
 
 def command_run(args):
-    """Run a scenario headless and write its run folder."""
-    from exo import simulation
-
+    """Run a scenario headless; write its run folder, and a video and a plot if asked."""
+    if args.video:
+        _check_video_arguments(args)
     the_scenario = scenario.load(args.scenario, args.assignments)
     out = files.check_output(args.out, args.force)
+
+    from exo import plots, runs, simulation
+
     rollout = simulation.simulate(the_scenario, backend=args.backend)
     scores = runs.write(out, the_scenario, rollout)
-    rms = scores["rms_error_rad"]
+    written = ["metrics.json", "trace.csv", "scenario.toml"]
+    if args.plot:
+        plots.plot_rollout(rollout, the_scenario, pathlib.Path(out) / "plot.png")
+        written.append("plot.png")
+    if args.video:
+        frames = _render(out, pathlib.Path(out) / "video.mp4", args)
+        written.append(f"video.mp4 ({frames} frames)")
+    rms = scores["rms_error_deg"]
     print(
-        f"{args.scenario}: {rollout.message}; rms error "
-        f"{'n/a' if rms is None else f'{rms:.3g} rad'}, "
-        f"{scores['steps_per_second']:.0f} steps/s ({rollout.backend}); wrote {out}"
+        f"{the_scenario.description or args.scenario}\n"
+        f"  {rollout.message}: RMS hip error {'n/a' if rms is None else f'{rms:.3f} deg'}, "
+        f"peak pressure {scores['max_abs_pressure_pa'] / 1e6:.2f} MPa, "
+        f"{scores['steps_per_second']:,.0f} steps/s ({rollout.backend})\n"
+        f"  wrote {out}/: {', '.join(written)}"
     )
     return EXIT_DIVERGED if rollout.diverged else 0
+
+
+def command_render(args):
+    """Render the video of a saved run folder."""
+    _check_video_arguments(args)
+    run_dir = pathlib.Path(args.run)
+    path = pathlib.Path(args.out) if args.out else run_dir / "video.mp4"
+    frames = _render(run_dir, path, args)
+    print(f"wrote {path} ({frames} frames, {args.width}x{args.height} at {args.fps} fps)")
+    return 0
+
+
+def command_sweep(args):
+    """Run a scenario over the product of grids of keys, on every core."""
+    from exo import sweep
+
+    try:
+        results = sweep.run(
+            args.scenario, args.grid, args.assignments, args.out, workers=args.workers,
+            force=args.force, keep_traces=args.traces, plot=args.plot, backend=args.backend,
+        )  # fmt: skip
+    except KeyboardInterrupt:
+        print(f"exo: interrupted; finished runs kept in {args.out}/results.csv", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    counts = {
+        status: sum(r.status == status for r in results) for status in ("ok", "diverged", "failed")
+    }
+    print(
+        f"{len(results)} runs: {counts['ok']} ok, {counts['diverged']} diverged, "
+        f"{counts['failed']} failed; wrote {args.out}/results.csv"
+    )
+    return 0
 
 
 def command_show(args):
@@ -49,32 +140,75 @@ def command_show(args):
 def command_scenarios(args):
     """List the built-in scenarios."""
     for name in scenario.builtin_names():
-        print(f"{name:20s} {scenario.load(name).description}")
+        print(f"{name:18s} {scenario.load(name).description}")
     return 0
 
 
 def build_parser():
     parser = argparse.ArgumentParser(
         prog="exo",
-        description="Simulate a hydraulic hip exoskeleton in MuJoCo: a delayed-observer "
-        "sliding-mode controller drives the valve current of a rotary servo.",
+        description="Simulate a hydraulic hip exoskeleton in MuJoCo: a sliding-mode "
+        "controller on a delay-compensating observer drives the valve current of a rotary "
+        "servo that carries a walking leg. SI units throughout (s, rad, Pa, V).",
+        epilog="Quick start: exo run hip-gait --video --plot --out runs/gait",
     )
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    run = commands.add_parser("run", help="run a scenario headless and write a run folder")
-    _add_scenario_arguments(run)
-    run.add_argument("--out", required=True, help="output folder for the run's files")
+    run = commands.add_parser(
+        "run", help="run a scenario headless and write a run folder",
+        description="Run a scenario and write DIR/metrics.json, trace.csv (1 kHz, SI units), "
+        "scenario.toml (resolved: 'exo run DIR/scenario.toml' repeats it) and run.json.",
+    )  # fmt: skip
+    _scenario_arguments(run)
+    run.add_argument("--out", required=True, metavar="DIR", help="output folder")
     run.add_argument("--force", action="store_true", help="overwrite a non-empty output folder")
+    run.add_argument("--video", action="store_true", help="also render DIR/video.mp4")
     run.add_argument(
-        "--backend",
-        choices=["auto", "native", "python"],
-        default=None,
-        help="closed-loop implementation (default: the scenario's, auto)",
-    )
+        "--plot", action="store_true",
+        help="also plot DIR/plot.png (angle, error, pressure, valve current)",
+    )  # fmt: skip
+    run.add_argument(
+        "--backend", choices=["auto", "native", "python"], default=None,
+        help="closed-loop implementation (default: the scenario's, auto = native if numba works)",
+    )  # fmt: skip
+    _video_arguments(run)
     run.set_defaults(handler=command_run)
 
+    render = commands.add_parser(
+        "render", help="render the video of a saved run folder",
+        description="Render RUN/video.mp4 from a run folder's trace (offscreen, MUJOCO_GL).",
+    )  # fmt: skip
+    render.add_argument("run", metavar="RUN", help="a run folder written by 'exo run'")
+    render.add_argument("--out", default=None, help="video file (default RUN/video.mp4)")
+    _video_arguments(render)
+    render.set_defaults(handler=command_render)
+
+    sweep = commands.add_parser(
+        "sweep", help="run a scenario over grids of keys on every core",
+        description="Run the product of the grids; write DIR/results.csv and DIR/runs/NNN/.",
+    )  # fmt: skip
+    _scenario_arguments(sweep)
+    sweep.add_argument(
+        "--grid", action="append", required=True, metavar="KEY=V1,V2,...",
+        help="values of one key (TOML syntax, SI units), e.g. sensor.delay=0.2,0.5,1.0 (s); "
+        "repeatable: the product is run",
+    )  # fmt: skip
+    sweep.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    sweep.add_argument("--force", action="store_true", help="overwrite a non-empty output folder")
+    sweep.add_argument("--workers", type=int, default=None, help="parallel runs (default: cores)")
+    sweep.add_argument("--traces", action="store_true", help="keep each run's trace.csv")
+    sweep.add_argument(
+        "--backend", choices=["auto", "native", "python"], default="auto",
+        help="auto/native: threads over the compiled loop; python: processes",
+    )  # fmt: skip
+    sweep.add_argument(
+        "--plot", action="store_true",
+        help="plot the error against the first grid key and the overlaid trajectories",
+    )  # fmt: skip
+    sweep.set_defaults(handler=command_sweep)
+
     show = commands.add_parser("show", help="print the fully resolved scenario as TOML")
-    _add_scenario_arguments(show)
+    _scenario_arguments(show)
     show.set_defaults(handler=command_show)
 
     listing = commands.add_parser("scenarios", help="list the built-in scenarios")
@@ -89,9 +223,12 @@ def main(argv=None):
     except (scenario.ScenarioError, files.OutputExistsError) as error:
         print(f"exo: error: {error}", file=sys.stderr)
         return EXIT_USAGE
+    except RenderingFailed as error:
+        print(f"exo: error: rendering failed: {error}", file=sys.stderr)
+        return EXIT_RENDERING
     except KeyboardInterrupt:
         print("exo: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

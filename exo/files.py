@@ -13,6 +13,10 @@ import tempfile
 import numpy as np
 
 
+_UMASK = os.umask(0)
+os.umask(_UMASK)
+
+
 class OutputExistsError(FileExistsError):
     """The output folder holds results and overwriting was not asked for."""
 
@@ -22,10 +26,13 @@ def atomic_path(path):
     """Yield a temporary path beside ``path``; it replaces ``path`` only on success."""
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    handle, temporary = tempfile.mkstemp(
+        prefix=f".{path.stem}.", suffix=f".part{path.suffix}", dir=path.parent
+    )
     os.close(handle)
     try:
         yield pathlib.Path(temporary)
+        os.chmod(temporary, 0o666 & ~_UMASK)  # mkstemp makes it private; results are not
         os.replace(temporary, path)
     finally:
         if os.path.exists(temporary):

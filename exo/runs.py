@@ -11,6 +11,8 @@ import pathlib
 import platform
 import sys
 
+import numpy as np
+
 from exo import files, metrics, scenario
 
 PACKAGES = ("hydraulic-exo", "mujoco", "numpy", "numba", "dm-control", "pydantic")
@@ -44,3 +46,15 @@ def write(directory, the_scenario, rollout):
         },
     )
     return scores
+
+
+def read(directory):
+    """(scenario, trace rows, column names) of a saved run folder."""
+    directory = pathlib.Path(directory)
+    if not (directory / "trace.csv").is_file():
+        raise scenario.ScenarioError(f"'{directory}' is not a run folder (no trace.csv)")
+    the_scenario = scenario.load(str(directory / "scenario.toml"))
+    with open(directory / "trace.csv") as handle:
+        columns = tuple(handle.readline().strip().split(","))
+    trace = np.atleast_2d(np.loadtxt(directory / "trace.csv", delimiter=",", skiprows=1))
+    return the_scenario, trace, columns

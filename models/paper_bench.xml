@@ -19,6 +19,8 @@
     <texture name="grid" type="2d" builtin="checker" rgb1=".2 .3 .4" rgb2=".1 .15 .2"
              width="512" height="512"/>
     <material name="grid" texture="grid" texrepeat="4 4" reflectance=".1"/>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1=".32 .38 .46" rgb2=".05 .06 .08"
+             width="512" height="3072"/>
     <material name="steel" rgba=".6 .62 .66 1"/>
     <material name="pointer" rgba=".85 .35 .1 1"/>
   </asset>
@@ -26,7 +28,7 @@
   <worldbody>
     <light pos="0 -1.5 1.5" dir="0 1 -1" diffuse=".8 .8 .8"/>
     <geom name="floor" type="plane" size="1 1 .05" pos="0 0 -0.4" material="grid"/>
-    <camera name="side" pos="0 -1.2 0" xyaxes="1 0 0 0 0 1"/>
+    <camera name="side" pos="0 -1.3 0" xyaxes="1 0 0 0 0 1" fovy="30"/>
     <body name="rotor">
       <joint name="hip" type="hinge" axis="0 -1 0" damping="3.06"/>
       <inertial pos="0 0 0" mass="5" diaginertia="0.06 0.06 0.06"/>

@@ -100,3 +100,37 @@ def test_show_prints_a_resolved_scenario_that_loads_again(tmp_path):
     assert resolved.sensor.delay == 0.8
     assert resolved.controller.observer.delays == [0.8, 0.8]
     assert resolved.controller.observer.gain[0] == pytest.approx(0.37 / 0.8)
+
+
+def test_existing_output_folder_is_not_overwritten_without_force(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "keep.txt").write_text("mine")
+    result = exo("run", "paper-bench", "--set", "duration=0.2", "--out", str(out))
+    assert result.returncode == 2
+    assert len(result.stderr.strip().splitlines()) == 1 and "--force" in result.stderr
+    assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
+    assert (
+        exo("run", "paper-bench", "--set", "duration=0.2", "--out", str(out), "--force").returncode
+        == 0
+    )
+    assert (out / "metrics.json").is_file()
+
+
+def test_sweep_with_an_unknown_key_exits_2_in_one_line(tmp_path):
+    result = exo(
+        "sweep", "paper-bench", "--grid", "sensor.dleay=0.1,0.2", "--out", str(tmp_path / "s")
+    )
+    assert result.returncode == 2
+    assert len(result.stderr.strip().splitlines()) == 1 and "sensor.dleay" in result.stderr
+    assert not (tmp_path / "s").exists()
+
+
+def test_help_lists_options_with_units():
+    for command in ([], ["run"], ["sweep"], ["render"], ["show"], ["scenarios"]):
+        result = exo(*command, "--help")
+        assert result.returncode == 0
+    run_help = exo("run", "--help").stdout
+    assert "--video" in run_help and "pixels" in run_help and "SI units" in run_help
+    listing = exo("scenarios").stdout
+    assert "hip-gait" in listing and "paper-bench" in listing

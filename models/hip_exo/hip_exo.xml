@@ -40,7 +40,7 @@
   <worldbody>
     <body name="pelvis" pos="0 0 0.97" childclass="hip_exo">
       <inertial pos="0 0 0.08" mass="10" diaginertia="0.1 0.1 0.1"/>
-      <geom name="pelvis" class="human" type="ellipsoid" size=".1 .16 .09" pos="-.01 .09 .08"/>
+      <geom name="pelvis" class="human" type="capsule" size=".085" fromto="-.01 -.02 .07 -.01 .2 .07"/>
       <geom name="exo_housing" class="exo" type="cylinder" size=".075 .035" pos="0 -.1 0"
             quat="0.7071068 0.7071068 0 0"/>
       <geom name="exo_housing_cap" type="cylinder" size=".03 .037" pos="0 -.1 0"

@@ -1,0 +1,201 @@
+"""Offscreen MP4 videos of a rollout, rendered from its trace.
+
+Rendering is decoupled from the physics: a frame is drawn at every t = k/fps from the
+trace, interpolated, so frame times follow simulation time exactly and only the frames
+needed are rendered. A translucent ghost leg posed at the reference (hip, and on the leg
+the knee and ankle) is drawn over the real one, so the tracking error shows at a glance;
+an optional text overlay gives time, delay, error and pressure.
+
+The OpenGL backend is MuJoCo's ``MUJOCO_GL``: ``egl`` by default (see :mod:`exo`), and
+when an EGL context cannot be made, the render is retried in a fresh process with osmesa.
+"""
+
+import math
+import os
+import subprocess
+import sys
+
+import mujoco
+import numpy as np
+
+from exo import files, simulation
+
+GHOST_RGBA = (0.3, 0.9, 1.0, 0.22)
+GHOST_INFLATION = 1.04  # the ghost's geoms a little larger, so they never z-fight the leg
+DEFAULT_SIZE = (640, 480)
+DEFAULT_FPS = 30
+
+
+class RenderingError(RuntimeError):
+    """No offscreen OpenGL context could be made."""
+
+
+def frame_times(duration, fps):
+    """t = k/fps for every frame whose time lies within [0, duration)."""
+    count = int(math.floor(duration * fps + 1e-9))
+    return np.arange(max(count, 1)) / fps
+
+
+def poses(trace, columns, times):
+    """(real, ghost) joint angles per frame: hip, knee, ankle interpolated from the trace."""
+    t = trace[:, columns.index("t")]
+
+    def column(name):
+        values = trace[:, columns.index(name)]
+        return np.interp(times, t, np.nan_to_num(values))
+
+    real = np.stack([column("theta"), column("knee"), column("ankle")], axis=1)
+    ghost = np.stack([column("theta_ref"), column("knee_ref"), column("ankle_ref")], axis=1)
+    return real, ghost
+
+
+def _overlay(image, lines):
+    """Draw text lines in the top-left corner of an RGB frame."""
+    from PIL import Image, ImageDraw, ImageFont
+
+    canvas = Image.fromarray(image)
+    draw = ImageDraw.Draw(canvas)
+    size = max(10, image.shape[0] // 30)
+    font = ImageFont.load_default(size=size)
+    y = size // 2
+    for line in lines:
+        draw.text((size // 2 + 1, y + 1), line, fill=(0, 0, 0), font=font)
+        draw.text((size // 2, y), line, fill=(235, 240, 245), font=font)
+        y += int(1.3 * size)
+    return np.asarray(canvas)
+
+
+class _Poser:
+    """Puts the model's hip, knee and ankle at given angles and places bodies, cameras and
+    lights."""
+
+    def __init__(self, model):
+        self.model = model
+        self.data = mujoco.MjData(model)
+        joints = [name for name in ("hip", "knee", "ankle") if _has_joint(model, name)]
+        self.qpos = [model.joint(name).qposadr[0] for name in joints]
+
+    def pose(self, angles):
+        for adr, angle in zip(self.qpos, angles, strict=False):
+            self.data.qpos[adr] = angle
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_camlight(self.model, self.data)  # cameras and lights follow the bodies
+        return self.data
+
+
+def _has_joint(model, name):
+    try:
+        model.joint(name)
+    except KeyError:
+        return False
+    return True
+
+
+def render_frames(scenario, trace, columns, width, height, fps, camera="side", overlay=True):
+    """Yield the RGB frames (height x width x 3 uint8) of a rollout."""
+    model = simulation.plant_model(scenario)
+    model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
+    model.vis.global_.offheight = max(model.vis.global_.offheight, height)
+    duration = float(trace[-1, columns.index("t")]) + 1.0 / scenario.log_rate
+    times = frame_times(min(duration, scenario.duration), fps)
+    real_poses, ghost_poses = poses(trace, columns, times)
+    real, ghost = _Poser(model), _Poser(model)
+    option = mujoco.MjvOption()
+    perturb = mujoco.MjvPerturb()
+    t_column = trace[:, columns.index("t")]
+    error = np.degrees(trace[:, columns.index("theta")] - trace[:, columns.index("theta_ref")])
+    pressure = trace[:, columns.index("pressure")] / 1e6
+    try:
+        renderer = mujoco.Renderer(model, height=height, width=width)
+    except Exception as failure:  # noqa: BLE001 - any GL failure
+        raise RenderingError(f"MUJOCO_GL={os.environ.get('MUJOCO_GL', '')}: {failure}") from None
+    with renderer:
+        for k, t in enumerate(times):
+            renderer.update_scene(real.pose(real_poses[k]), camera=camera)
+            scene = renderer.scene
+            first = scene.ngeom
+            mujoco.mjv_addGeoms(
+                model, ghost.pose(ghost_poses[k]), option, perturb,
+                mujoco.mjtCatBit.mjCAT_DYNAMIC.value, scene,
+            )  # fmt: skip
+            for index in range(first, scene.ngeom):
+                geom = scene.geoms[index]
+                geom.rgba[:] = GHOST_RGBA
+                geom.size[:] = geom.size * GHOST_INFLATION
+            image = renderer.render()
+            if overlay:
+                row = min(np.searchsorted(t_column, t), len(t_column) - 1)
+                image = _overlay(
+                    image,
+                    [
+                        f"t = {t:5.2f} s    delay {scenario.sensor.delay:.2f} s",
+                        f"error {error[row]:+6.2f} deg    P_L {pressure[row]:5.2f} MPa",
+                    ],
+                )
+            yield image
+
+
+def write_video(path, frames, fps):
+    """Encode frames to an MP4 (H.264) at ``fps``, atomically; returns the frame count."""
+    import imageio.v2 as imageio
+
+    count = 0
+    with files.atomic_path(path) as temporary:
+        writer = imageio.get_writer(
+            temporary, format="FFMPEG", fps=fps, codec="libx264", quality=7, macro_block_size=2,
+            ffmpeg_log_level="error",
+        )  # fmt: skip
+        try:
+            for frame in frames:
+                writer.append_data(frame)
+                count += 1
+        finally:
+            writer.close()
+    return count
+
+
+def render(scenario, trace, columns, path, width=640, height=480, fps=30, camera="side",
+           overlay=True):  # fmt: skip
+    """Render a rollout's video to ``path``; returns the number of frames."""
+    if width % 2 or height % 2:
+        raise ValueError(f"video size {width}x{height}: width and height must be even")
+    frames = render_frames(scenario, trace, columns, width, height, fps, camera, overlay)
+    return write_video(path, frames, fps)
+
+
+def render_run_folder(run_dir, path, width, height, fps, camera="side", overlay=True):
+    """Render the video of a saved run folder, falling back to osmesa in a fresh process
+    when no EGL context can be made; returns the number of frames."""
+    from exo import runs
+
+    the_scenario, trace, columns = runs.read(run_dir)
+    try:
+        return render(the_scenario, trace, columns, path, width, height, fps, camera, overlay)
+    except RenderingError as failure:
+        if os.environ.get("MUJOCO_GL") == "osmesa":
+            raise
+        egl_failure = failure
+    command = [
+        sys.executable, "-m", "exo.cli", "render", str(run_dir), "--out", str(path),
+        "--width", str(width), "--height", str(height), "--fps", str(fps), "--camera", camera,
+    ] + ([] if overlay else ["--no-overlay"])  # fmt: skip
+    environment = dict(os.environ, MUJOCO_GL="osmesa")
+    result = subprocess.run(command, env=environment, capture_output=True, text=True)
+    if result.returncode != 0:
+        reason = (result.stderr.strip().splitlines() or ["failed"])[-1]
+        raise RenderingError(
+            f"no offscreen OpenGL: {egl_failure}; osmesa: {reason} (install Mesa's EGL, "
+            "e.g. apt-get install libegl1 libgl1-mesa-dri, or libosmesa6)"
+        )
+    return count_frames(path)
+
+
+def count_frames(path):
+    """Frames in a video file, decoded."""
+    import imageio.v2 as imageio
+
+    reader = imageio.get_reader(path, format="FFMPEG")
+    try:
+        return reader.count_frames()
+    finally:
+        reader.close()

@@ -1,0 +1,58 @@
+"""Videos and plots written by the command line: decodable, the right size and length."""
+
+import json
+import subprocess
+import sys
+
+import imageio.v2 as imageio
+import pytest
+
+from exo import video
+
+
+def exo(*args):
+    return subprocess.run([sys.executable, "-m", "exo.cli", *args], capture_output=True, text=True)
+
+
+def test_gait_run_writes_a_video_a_plot_metrics_and_a_trace(tmp_path):
+    out = tmp_path / "gait"
+    result = exo(
+        "run", "hip-gait", "--set", "duration=2", "--video", "--plot", "--width", "320",
+        "--height", "240", "--fps", "25", "--out", str(out),
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert json.loads((out / "metrics.json").read_text())["diverged"] is False
+    assert (out / "trace.csv").read_text().startswith("t,theta,theta_ref")
+    plot = imageio.imread(out / "plot.png")
+    assert plot.ndim == 3 and plot.shape[0] > 200
+    reader = imageio.get_reader(out / "video.mp4", format="FFMPEG")
+    frames = [frame for frame in reader]
+    assert reader.get_meta_data()["fps"] == pytest.approx(25)
+    reader.close()
+    assert len(frames) == 50  # 2 s at 25 frames per simulated second
+    assert frames[0].shape == (240, 320, 3)
+    assert frames[-1].std() > 5  # a picture, not a blank frame
+
+
+def test_render_a_saved_run_larger_than_the_default_buffer(tmp_path):
+    out = tmp_path / "bench"
+    assert exo("run", "paper-bench", "--set", "duration=0.2", "--out", str(out)).returncode == 0
+    path = tmp_path / "wide.mp4"
+    result = exo(
+        "render", str(out), "--out", str(path), "--width", "1400", "--height", "200", "--fps", "20"
+    )
+    assert result.returncode == 0, result.stderr
+    assert video.count_frames(path) == 4
+    assert imageio.get_reader(path, format="FFMPEG").get_meta_data()["size"] == (1400, 200)
+
+
+def test_frame_times_follow_simulation_time():
+    times = video.frame_times(2.0, 30)
+    assert len(times) == 60 and times[0] == 0.0 and times[-1] == pytest.approx(59 / 30)
+
+
+def test_odd_video_size_is_refused_in_one_line(tmp_path):
+    result = exo("run", "paper-bench", "--video", "--width", "321", "--out", str(tmp_path / "x"))
+    assert result.returncode == 2
+    assert len(result.stderr.strip().splitlines()) == 1 and "--width" in result.stderr
+    assert not (tmp_path / "x").exists()
