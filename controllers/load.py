@@ -54,10 +54,8 @@ class LoadModel(NamedTuple):
 
 
 @kernel
-def rotate(angle, x, z):
-    """(x, z) turned counter-clockwise by angle (rad)."""
-    c = math.cos(angle)
-    s = math.sin(angle)
+def rotate(c, s, x, z):
+    """(x, z) turned counter-clockwise by the angle whose cosine and sine are (c, s)."""
     return c * x - s * z, s * x + c * z
 
 
@@ -83,11 +81,14 @@ def hip_load(load, hip, hip_velocity, knee, knee_velocity, knee_acceleration, an
     g = leg.gravity
 
     # the chain's vectors, turned to the current pose (v) and a quarter turn on (w = dv/dphi)
-    t1x, t1z = rotate(phi1, leg.thigh_com_x, leg.thigh_com_z)
-    k1x, k1z = rotate(phi1, leg.knee_x, leg.knee_z)
-    s2x, s2z = rotate(phi2, leg.shank_com_x, leg.shank_com_z)
-    a2x, a2z = rotate(phi2, leg.ankle_x, leg.ankle_z)
-    f3x, f3z = rotate(phi3, leg.foot_com_x, leg.foot_com_z)
+    c1, s1 = math.cos(phi1), math.sin(phi1)
+    c2, s2 = math.cos(phi2), math.sin(phi2)
+    c3, s3 = math.cos(phi3), math.sin(phi3)
+    t1x, t1z = rotate(c1, s1, leg.thigh_com_x, leg.thigh_com_z)
+    k1x, k1z = rotate(c1, s1, leg.knee_x, leg.knee_z)
+    s2x, s2z = rotate(c2, s2, leg.shank_com_x, leg.shank_com_z)
+    a2x, a2z = rotate(c2, s2, leg.ankle_x, leg.ankle_z)
+    f3x, f3z = rotate(c3, s3, leg.foot_com_x, leg.foot_com_z)
 
     inertia = leg.armature + leg.thigh_inertia + leg.shank_inertia + leg.foot_inertia
     torque = leg.shank_inertia * accel2 + leg.foot_inertia * accel3

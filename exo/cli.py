@@ -77,12 +77,14 @@ def command_run(args):
     the_scenario = scenario.load(args.scenario, args.assignments)
     out = files.check_output(args.out, args.force)
 
-    from exo import plots, runs, simulation
+    from exo import runs, simulation
 
     rollout = simulation.simulate(the_scenario, backend=args.backend)
     scores = runs.write(out, the_scenario, rollout)
     written = ["metrics.json", "trace.csv", "scenario.toml"]
     if args.plot:
+        from exo import plots  # matplotlib takes most of a second to import
+
         plots.plot_rollout(rollout, the_scenario, pathlib.Path(out) / "plot.png")
         written.append("plot.png")
     if args.video:
@@ -128,6 +130,17 @@ def command_sweep(args):
         f"{len(results)} runs: {counts['ok']} ok, {counts['diverged']} diverged, "
         f"{counts['failed']} failed; wrote {args.out}/results.csv"
     )
+    return 0
+
+
+def command_bench(args):
+    """Measure steps per second against bare MuJoCo, and batch scaling."""
+    import json
+
+    from exo import benchmark
+
+    figures = benchmark.measure(args.repeats, args.steps, args.workers)
+    print(json.dumps(figures, indent=2) if args.json else benchmark.report(figures))
     return 0
 
 
@@ -206,6 +219,18 @@ def build_parser():
         help="plot the error against the first grid key and the overlaid trajectories",
     )  # fmt: skip
     sweep.set_defaults(handler=command_sweep)
+
+    bench = commands.add_parser(
+        "bench", help="steps per second of the closed loop against bare MuJoCo",
+        description="Measure, in one process on the hip-gait leg: bare mj_step, the hydraulic "
+        "actuator, the Python and native closed loops (steps/s and ratios), the real-time "
+        "factor, batch throughput on 1 and all cores, and a 10 s rollout's wall time (s).",
+    )  # fmt: skip
+    bench.add_argument("--json", action="store_true", help="print the figures as one JSON object")
+    bench.add_argument("--repeats", type=int, default=5, help="repeats per figure (median taken)")
+    bench.add_argument("--steps", type=int, default=100_000, help="physics steps per measurement")
+    bench.add_argument("--workers", type=int, default=None, help="batch workers (default: cores)")
+    bench.set_defaults(handler=command_bench)
 
     show = commands.add_parser("show", help="print the fully resolved scenario as TOML")
     _scenario_arguments(show)

@@ -11,6 +11,7 @@ pressure, and the reference. The reward is the tracking of the true hip angle.
 """
 
 import collections
+import copy
 import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -135,7 +136,7 @@ def load(name="hip-gait", assignments=(), control_timestep=CONTROL_TIMESTEP, ran
     the_scenario = scenario.load(name, assignments)
     if the_scenario.model != "hip-exo":
         raise scenario.ScenarioError(f"scenario '{name}' is not a hip-exo scenario")
-    model = simulation.plant_model(the_scenario)
+    model = copy.copy(simulation.plant_model(the_scenario))  # dm_control edits its options
     physics = Physics.from_model(wrapper.MjModel(model))
     task = HipTracking(the_scenario, model, random=random)
     return control.Environment(

@@ -42,6 +42,7 @@ class GaitReference(NamedTuple):
     ramp_time: float  # s
     amplitude_scale: float
     sit_angles: object  # float64[3]: hip, knee, ankle when seated, rad
+    starts: object  # float64[4]: each series at t = 0 (unscaled), where the ramp starts
 
 
 @functools.cache
@@ -74,23 +75,37 @@ def coefficients(pelvic_tilt_deg=10.0, harmonics=HARMONICS):
     return np.array([fit(column, harmonics) for column in columns])
 
 
+def series_starts(coefficients):
+    """float64[4]: every series' value at t = 0 (the sum of its cosine coefficients)."""
+    return coefficients[:, 0, :].sum(axis=1)
+
+
 @kernel
 def fourier(coefficients, joint, omega, t):
-    """Value and three time derivatives of a Fourier series of base frequency omega."""
+    """Value and three time derivatives of a Fourier series of base frequency omega.
+
+    The harmonics' cosines and sines come from one cos/sin pair by the angle-addition
+    recurrence.
+    """
+    c1 = math.cos(omega * t)
+    s1 = math.sin(omega * t)
+    c = 1.0
+    s = 0.0
     value = coefficients[joint, 0, 0]
     first = 0.0
     second = 0.0
     third = 0.0
     for k in range(1, coefficients.shape[2]):
+        c, s = c * c1 - s * s1, s * c1 + c * s1
         w = k * omega
-        c = math.cos(w * t)
-        s = math.sin(w * t)
         a = coefficients[joint, 0, k]
         b = coefficients[joint, 1, k]
-        value += a * c + b * s
-        first += w * (b * c - a * s)
-        second -= w * w * (a * c + b * s)
-        third -= w**3 * (b * c - a * s)
+        even = a * c + b * s
+        odd = b * c - a * s
+        value += even
+        first += w * odd
+        second -= w * w * even
+        third -= w * w * w * odd
     return value, first, second, third
 
 
@@ -133,7 +148,7 @@ def joint_reference(gait, joint, t):
     omega = 2.0 * math.pi / gait.stride_time
     mean = gait.coefficients[joint, 0, 0]
     g, g1, g2, g3 = fourier(gait.coefficients, joint, omega, t)
-    start = fourier(gait.coefficients, joint, omega, 0.0)[0]
+    start = gait.starts[joint]
     if joint != HIP_MOMENT:
         scale = gait.amplitude_scale
         g, g1, g2, g3 = mean + scale * (g - mean), scale * g1, scale * g2, scale * g3

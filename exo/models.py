@@ -52,8 +52,3 @@ def bench_spec(scenario):
     configure_hip(spec, scenario.plant.hydraulics)
     delay_sensors(spec, scenario.sensor.delay, scenario.sensor.interp, scenario.timestep)
     return spec
-
-
-def build(scenario):
-    """The compiled MjModel of a scenario."""
-    return bench_spec(scenario).compile()

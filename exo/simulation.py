@@ -6,6 +6,7 @@ there, says so, and keeps what it computed.
 """
 
 import dataclasses
+import functools
 import time
 
 import mujoco
@@ -21,6 +22,7 @@ from exo.actuator import hydraulic_callback
 from exo.closed_loop import COLUMNS, CONTROLLER_KINDS, DIVERGED, LoopConfig, LoopState
 from exo.gait import ANKLE, GAIT, HIP, KNEE, SIT_TO_STAND, GaitReference, joint_reference
 from exo.references import CONSTANT, PERIODIC_KINDS, SIGNAL_KINDS, Signal
+from exo.scenario import Scenario
 
 CHUNK_STEPS = 5000  # steps per call into the loop: bounds the noise buffer, keeps Ctrl-C prompt
 EMPTY_LEG = LegModel(*([0.0] * len(LegModel._fields)))  # the bench: no segments
@@ -61,18 +63,44 @@ def signal(settings):
     )
 
 
-def plant_model(scenario):
-    """The compiled MjModel of the scenario's plant, its sensors delayed."""
+def _plant_key(scenario):
+    """The settings a compiled plant depends on, as a hashable key."""
+    return scenario.model_dump_json(
+        include={"model", "timestep", "subject", "wearer", "plant", "sensor"}
+    )
+
+
+@functools.lru_cache(maxsize=32)
+def _compiled_plant(key):
+    scenario = Scenario.model_validate_json(key)
     if scenario.model == "hip-exo":
         return leg.plant_spec(scenario).compile()
     return models.bench_spec(scenario).compile()
+
+
+def plant_model(scenario):
+    """The compiled MjModel of the scenario's plant, its sensors delayed.
+
+    Compiled models are cached and shared (MuJoCo only reads them while stepping): a batch
+    of rollouts on one plant compiles it once. Do not modify the returned model; copy it.
+    """
+    return _compiled_plant(_plant_key(scenario))
+
+
+@functools.lru_cache(maxsize=32)
+def _nominal_leg(key):
+    return leg.leg_model(leg.nominal_model(Scenario.model_validate_json(key)))
 
 
 def load_model(scenario):
     """The controller's load model: the nominal leg, or the fixed inertia J of the paper."""
     if scenario.model != "hip-exo":
         return LoadModel(kind=NONE, leg=EMPTY_LEG, inertia=scenario.controller.nominal.inertia)
-    nominal_leg = leg.leg_model(leg.nominal_model(scenario))
+    nominal_leg = _nominal_leg(
+        scenario.model_dump_json(
+            include={"timestep": True, "subject": True, "wearer": True, "controller": {"nominal"}}
+        )
+    )
     if scenario.controller.load_model == "leg":
         return LoadModel(kind=LEG, leg=nominal_leg, inertia=0.0)
     # the paper's controller: a fixed J, the nominal leg's inertia standing, and no load
@@ -83,13 +111,15 @@ def load_model(scenario):
 def gait_reference(scenario):
     """The GaitReference of the scenario (a placeholder when the reference is no gait)."""
     reference = scenario.reference
+    coefficients = gait.coefficients(reference.pelvic_tilt)
     return GaitReference(
         kind=SIT_TO_STAND if reference.kind == "sit-to-stand" else GAIT,
-        coefficients=gait.coefficients(reference.pelvic_tilt),
+        coefficients=coefficients,
         stride_time=reference.stride_time,
         ramp_time=reference.ramp_time,
         amplitude_scale=reference.amplitude_scale,
         sit_angles=np.radians(np.array(reference.sit_angles, dtype=float)),
+        starts=gait.series_starts(coefficients),
     )
 
 

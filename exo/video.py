@@ -10,6 +10,7 @@ The OpenGL backend is MuJoCo's ``MUJOCO_GL``: ``egl`` by default (see :mod:`exo`
 when an EGL context cannot be made, the render is retried in a fresh process with osmesa.
 """
 
+import copy
 import math
 import os
 import subprocess
@@ -93,7 +94,7 @@ def _has_joint(model, name):
 
 def render_frames(scenario, trace, columns, width, height, fps, camera="side", overlay=True):
     """Yield the RGB frames (height x width x 3 uint8) of a rollout."""
-    model = simulation.plant_model(scenario)
+    model = copy.copy(simulation.plant_model(scenario))  # the cached one is shared
     model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
     model.vis.global_.offheight = max(model.vis.global_.offheight, height)
     duration = float(trace[-1, columns.index("t")]) + 1.0 / scenario.log_rate

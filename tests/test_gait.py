@@ -13,7 +13,9 @@ COEFFICIENTS = gait.coefficients(TILT)
 
 
 def reference(kind=gait.GAIT, stride=1.1, ramp=1.1, scale=1.0, sit=(1.4, 1.57, 0.17)):
-    return gait.GaitReference(kind, COEFFICIENTS, stride, ramp, scale, np.array(sit))
+    return gait.GaitReference(
+        kind, COEFFICIENTS, stride, ramp, scale, np.array(sit), gait.series_starts(COEFFICIENTS)
+    )
 
 
 @pytest.mark.parametrize(

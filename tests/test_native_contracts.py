@@ -1,0 +1,90 @@
+"""What the native path promises besides speed: buffers sized from the delay, no
+allocation per step, batches that reset every rollout, and a Python fallback."""
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from exo import batch, native, scenario, simulation
+
+needs_numba = pytest.mark.skipif(not native.available(), reason="numba unavailable")
+
+
+def test_delay_buffers_are_sized_from_the_delay():
+    loop = simulation.ClosedLoop(scenario.load("hip-gait", ["sensor.delay=1.5", "duration=0.01"]))
+    samples = loop.model.sensor_history[:, 0]
+    assert list(samples) == [15002, 15002, 15002]  # 1.5 s at 10 kHz, and two to spare
+    assert loop.state.history.size == 15002
+    short = simulation.ClosedLoop(scenario.load("hip-gait", ["sensor.delay=0.2", "duration=0.01"]))
+    assert list(short.model.sensor_history[:, 0]) == [2002, 2002, 2002]
+    none = simulation.ClosedLoop(scenario.load("hip-gait", ["sensor.delay=0", "duration=0.01"]))
+    assert list(none.model.sensor_history[:, 0]) == [0, 0, 0]
+
+
+@needs_numba
+def test_the_compiled_loop_allocates_nothing_per_step():
+    code = (
+        "from numba.core.runtime import rtsys\n"
+        "from exo import scenario, simulation\n"
+        "loop = simulation.ClosedLoop(scenario.load('hip-gait', ['duration=0.5']), 'native')\n"
+        "loop.run()\n"
+        "counts = []\n"
+        "for steps in (1000, 5000):  # one call into the loop each\n"
+        "    loop.reset(); loop.steps = steps\n"
+        "    before = rtsys.get_allocation_stats().alloc\n"
+        "    loop.run()\n"
+        "    counts.append(rtsys.get_allocation_stats().alloc - before)\n"
+        "print(*counts)\n"
+    )
+    environment = dict(os.environ, NUMBA_NRT_STATS="1")
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=environment
+    )
+    assert result.returncode == 0, result.stderr
+    short, long = (int(n) for n in result.stdout.split())
+    assert long == short  # five times the steps, not one allocation more
+
+
+@needs_numba
+def test_a_threaded_batch_resets_every_rollout():
+    the_scenario = scenario.load("hip-gait", ["duration=1.2", "sensor.noise.angle=1e-4"])
+    alone = simulation.simulate(the_scenario).trace
+    results = batch.run_batch([the_scenario] * 4, workers=2, keep_rollouts=True)
+    assert batch.uses_threads()
+    for result in results:
+        np.testing.assert_array_equal(result.rollout.trace, alone)
+
+
+def test_without_numba_the_python_path_runs_and_says_so_once():
+    code = (
+        "import sys; sys.modules['numba'] = None\n"
+        "from exo import scenario, simulation\n"
+        "s = scenario.load('paper-bench', ['duration=0.05'])\n"
+        "a = simulation.simulate(s); b = simulation.simulate(s)\n"
+        "print(a.backend, b.backend)\n"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.split() == ["python", "python"]
+    assert result.stderr.count("native path unavailable") == 1
+
+
+@needs_numba
+def test_bench_json_has_the_promised_figures():
+    result = subprocess.run(
+        [sys.executable, "-m", "exo.cli", "bench", "--json", "--repeats", "1", "--steps", "5000",
+         "--workers", "1"],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    figures = json.loads(result.stdout)
+    for key in ("bare_steps_per_s", "python_steps_per_s", "native_steps_per_s", "native_ratio",
+                "realtime_factor", "batch_scaling"):  # fmt: skip
+        assert figures[key] > 0
+    assert figures["native_ratio"] == pytest.approx(
+        figures["native_steps_per_s"] / figures["bare_steps_per_s"]
+    )
