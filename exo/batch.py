@@ -72,15 +72,17 @@ def uses_threads(backend="auto"):
     return backend != "python" and native.available()
 
 
-def run_batch(scenarios, workers=None, backend="auto", keep_rollouts=False, on_result=None):
-    """Run every scenario (a Scenario, or an Exception saying why it is invalid).
+def run_batch(scenarios, workers=None, backend="auto", keep_rollouts=False, on_result=None,
+              processes=False):  # fmt: skip
+    """Run every scenario (a Scenario, or an Exception saying why it is invalid); in
+    processes when ``processes`` or when the native path is unavailable, else in threads.
 
     ``on_result(result)`` is called in the calling thread as each one finishes. Returns the
     RunResults in order of the input. On KeyboardInterrupt the rollouts under way stop,
     the finished ones are kept, and the interrupt is raised again.
     """
     results = [None] * len(scenarios)
-    threads = uses_threads(backend)
+    threads = uses_threads(backend) and not processes
     stop = threading.Event()
     if threads:
         executor = concurrent.futures.ThreadPoolExecutor(worker_count(workers))

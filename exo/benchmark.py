@@ -13,7 +13,6 @@ and on all cores (threads over the native loop, and processes for comparison), a
 wall time of a 10 s ``exo run hip-gait`` from a fresh process, start-up included.
 """
 
-import concurrent.futures
 import statistics
 import subprocess
 import sys
@@ -60,15 +59,10 @@ def batch_steps_per_second(the_scenario, rollouts, workers, processes=False):
     steps = rollouts * round(the_scenario.duration / the_scenario.timestep)
     scenarios = [the_scenario.model_copy(update={"seed": seed}) for seed in range(rollouts)]
     start = time.perf_counter()
-    if processes:
-        with concurrent.futures.ProcessPoolExecutor(workers) as pool:
-            list(pool.map(batch._run_in_process, [s.model_dump(exclude_none=True) for s in scenarios],
-                          ["native"] * rollouts, [False] * rollouts))  # fmt: skip
-    else:
-        results = batch.run_batch(scenarios, workers=workers)
-        failed = [r.error for r in results if r.error]
-        if failed:
-            raise RuntimeError(failed[0])
+    results = batch.run_batch(scenarios, workers=workers, processes=processes)
+    failed = [r.error for r in results if r.error]
+    if failed:
+        raise RuntimeError(failed[0])
     return steps / (time.perf_counter() - start)
 
 
