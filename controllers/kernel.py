@@ -4,6 +4,10 @@ A kernel is a plain Python function of floats, tuples and preallocated numpy arr
 Called from Python it runs as written (the readable reference); called from a
 numba-compiled function it is compiled into it unchanged. Without numba the marker
 does nothing and everything runs in Python.
+
+Write powers as products (``x * x * x``, not ``x**3``): Python computes ``**`` with
+``pow`` and numba with multiplications, and a last-bit difference can grow, near the
+valve's limits, into visibly different traces.
 """
 
 try:

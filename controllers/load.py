@@ -96,23 +96,35 @@ def hip_load(load, hip, hip_velocity, knee, knee_velocity, knee_acceleration, an
 
     # thigh: c = R1 t;  dc/dhip = w(t);  c'' = -t*rate1^2 (hip'' = 0)
     jx, jz = -t1z, t1x
-    ax, az = -t1x * rate1**2, -t1z * rate1**2
+    ax, az = -t1x * rate1 * rate1, -t1z * rate1 * rate1
     inertia += leg.thigh_mass * (jx * jx + jz * jz)
     torque += leg.thigh_mass * (jx * ax + jz * (az + g))
     torque_rate -= leg.thigh_mass * g * t1z * rate1  # d(t1x)/dt = -t1z*rate1
 
     # shank: c = R1 k + R2 s
     jx, jz = -k1z - s2z, k1x + s2x
-    ax = -k1x * rate1**2 - s2x * rate2**2 - s2z * accel2
-    az = -k1z * rate1**2 - s2z * rate2**2 + s2x * accel2
+    ax = -k1x * rate1 * rate1 - s2x * rate2 * rate2 - s2z * accel2
+    az = -k1z * rate1 * rate1 - s2z * rate2 * rate2 + s2x * accel2
     inertia += leg.shank_mass * (jx * jx + jz * jz)
     torque += leg.shank_mass * (jx * ax + jz * (az + g))
     torque_rate -= leg.shank_mass * g * (k1z * rate1 + s2z * rate2)
 
     # foot: c = R1 k + R2 a + R3 f
     jx, jz = -k1z - a2z - f3z, k1x + a2x + f3x
-    ax = -k1x * rate1**2 - a2x * rate2**2 - f3x * rate3**2 - a2z * accel2 - f3z * accel3
-    az = -k1z * rate1**2 - a2z * rate2**2 - f3z * rate3**2 + a2x * accel2 + f3x * accel3
+    ax = (
+        -k1x * rate1 * rate1
+        - a2x * rate2 * rate2
+        - f3x * rate3 * rate3
+        - a2z * accel2
+        - f3z * accel3
+    )
+    az = (
+        -k1z * rate1 * rate1
+        - a2z * rate2 * rate2
+        - f3z * rate3 * rate3
+        + a2x * accel2
+        + f3x * accel3
+    )
     inertia += leg.foot_mass * (jx * jx + jz * jz)
     torque += leg.foot_mass * (jx * ax + jz * (az + g))
     torque_rate -= leg.foot_mass * g * (k1z * rate1 + a2z * rate2 + f3z * rate3)

@@ -35,9 +35,9 @@ class ObserverGains(NamedTuple):
     timestep: float  # s, the observer's integration step (the control period)
 
 
-def default_gain(delay):
-    """L1 = 0.37/D (1/s), the best-damped choice for the delay D (s)."""
-    return OPTIMAL_GAIN_DELAY_PRODUCT / max(delay, MIN_DELAY_FOR_GAIN)
+def default_gain(delay, gain_delay_product=OPTIMAL_GAIN_DELAY_PRODUCT):
+    """L1 = product/D (1/s) for the delay D (s); 0.37/D is the best-damped choice."""
+    return gain_delay_product / max(delay, MIN_DELAY_FOR_GAIN)
 
 
 def history_length(gains):

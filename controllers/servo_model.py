@@ -44,9 +44,13 @@ def flow_command(valve_current, pressure, supply_pressure):
 
 
 @kernel
-def valve_current_for(flow_cmd, pressure, model):
-    """Invert u0 -> u with the valve's saturation applied (V)."""
-    drop = max(pressure_drop(flow_cmd, pressure, model.supply_pressure), 1.0)
+def valve_current_for(flow_cmd, pressure, model, drop_floor):
+    """Invert u0 -> u with the valve's saturation applied (V).
+
+    The pressure drop is floored at ``drop_floor`` (Pa): as P_L nears the supply the valve
+    passes no flow whatever the current, and the inversion would only chatter at the limit.
+    """
+    drop = max(pressure_drop(flow_cmd, pressure, model.supply_pressure), drop_floor)
     current = flow_cmd / math.sqrt(drop)
     limit = model.max_valve_current
     return min(max(current, -limit), limit)

@@ -9,6 +9,7 @@ by S' = -ks*S - K*sat(S/Phi):
 
     phi2*H*u0 = -(phi1^2 - phi2*psi1)*x2 + (phi1*phi2 + phi2*psi2)*x3 + phi1*a_L - a_L'
                 + r''' - lambda2*e2 - lambda1*e1 - ks*S - K*sat(S/Phi)
+    u = u0 / sqrt(max(floor, Ps - sgn(u0)*P_L)),   then |u| <= u_max
 
 Corrections against the printed paper: the switching term's sign and its missing phi2, the
 linear reaching term ks*S (without it the literal gains never leave S(0)), and r''' from a
@@ -33,6 +34,7 @@ class SlidingModeGains(NamedTuple):
     switching_gain: float  # K, rad/s^3
     boundary_layer: float  # Phi, rad/s^2
     switching: int  # SATURATION or SIGN
+    drop_floor: float  # Pa: the least pressure drop the current is computed for
 
 
 @kernel
@@ -98,4 +100,4 @@ def sliding_mode_current(
         - gains.reaching_gain * surface
         - gains.switching_gain * switching
     ) / (phi2 * model.flow_gain)
-    return valve_current_for(flow_cmd, pressure, model)
+    return valve_current_for(flow_cmd, pressure, model, gains.drop_floor)

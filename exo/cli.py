@@ -144,6 +144,48 @@ def command_bench(args):
     return 0
 
 
+def command_tune(args):
+    """Tune the controller's gains with Optuna over a set of conditions."""
+    from exo import tune
+
+    weights = {}
+    for text in args.penalty:
+        name, _, value = text.partition("=")
+        if name not in tune.DEFAULT_WEIGHTS:
+            raise scenario.ScenarioError(
+                f"--penalty {name}: unknown; choose from {', '.join(tune.DEFAULT_WEIGHTS)}"
+            )
+        try:
+            weights[name] = float(value)
+        except ValueError:
+            raise scenario.ScenarioError(f"--penalty {name}: weight must be a number") from None
+    if args.trials < 1:
+        raise scenario.ScenarioError(f"--trials must be at least 1, got {args.trials}")
+    try:
+        summary = tune.run(
+            args.scenario, args.trials, args.out, assignments=args.assignments, params=args.param,
+            conditions=args.condition or tune.DEFAULT_CONDITIONS,
+            holdout=args.holdout or tune.DEFAULT_HOLDOUT, weights=weights, workers=args.workers,
+            dask=args.dask, seed=args.seed, sampler=args.sampler, storage=args.storage,
+            resume=args.resume, force=args.force,
+        )  # fmt: skip
+    except KeyboardInterrupt:
+        print(f"exo: interrupted; the study in {args.out} resumes with --resume", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    lines = [f"{summary['trials']} trials, best objective {summary['best_value']:.4g}"]
+    for group in ("tuning", "holdout"):
+        if group in summary:
+            g = summary[group]
+            lines.append(
+                f"  {group} conditions: mean RMS {g['default_mean_rms_deg']:.3f} deg (default) -> "
+                f"{g['tuned_mean_rms_deg']:.3f} deg (tuned), {100 * g['rms_reduction']:.0f} % lower"
+            )
+    lines.append(f"  wrote {args.out}/best.toml (exo run accepts it), trials.csv, history.png, "
+                 "comparison.png, summary.json")  # fmt: skip
+    print("\n".join(lines))
+    return 0
+
+
 def command_show(args):
     """Print the fully resolved scenario as TOML."""
     print(scenario.to_toml(scenario.load(args.scenario, args.assignments)), end="")
@@ -231,6 +273,50 @@ def build_parser():
     bench.add_argument("--steps", type=int, default=100_000, help="physics steps per measurement")
     bench.add_argument("--workers", type=int, default=None, help="batch workers (default: cores)")
     bench.set_defaults(handler=command_bench)
+
+    tune = commands.add_parser(
+        "tune", help="tune the controller's gains with Optuna over conditions",
+        description="Tune the gains against the mean, over the conditions, of the RMS hip error "
+        "(deg) plus penalties for pressure limits, valve saturation and chattering. Each trial's "
+        "conditions run as one batch on all cores, or on a Dask cluster with --dask.",
+    )  # fmt: skip
+    _scenario_arguments(tune)
+    tune.add_argument("--trials", type=int, required=True, help="trials in the study (in total)")
+    tune.add_argument("--out", required=True, metavar="DIR", help="output folder (holds the study)")
+    tune.add_argument(
+        "--param", action="append", default=[], metavar="KEY=LOW:HIGH[:log]",
+        help="a dimension of the search space in the key's units (repeatable; default: SMC "
+        "lambda1, lambda2, reaching and switching gains, boundary layer, observer L1*D and "
+        "delay ratio)",
+    )  # fmt: skip
+    tune.add_argument(
+        "--condition", action="append", default=[], metavar="KEY=V1,V2,...",
+        help="a grid of the conditions every trial runs (product; default "
+        "sensor.delay=0.2,0.8,1.5 s x plant.leg_mass_scale=0.8,1.2)",
+    )  # fmt: skip
+    tune.add_argument(
+        "--holdout", action="append", default=[], metavar="KEY=V1,V2,...",
+        help="held-out conditions to confirm on (default sensor.delay=0.5,1.0 s x "
+        "plant.leg_mass_scale=0.9,1.1)",
+    )  # fmt: skip
+    tune.add_argument(
+        "--penalty", action="append", default=[], metavar="NAME=WEIGHT",
+        help="objective weights: pressure, saturation (deg per unit time fraction), chattering "
+        "(deg per V/s), diverged (deg)",
+    )  # fmt: skip
+    tune.add_argument("--sampler", choices=["tpe", "cmaes"], default="tpe", help="Optuna sampler")
+    tune.add_argument("--seed", type=int, default=0, help="sampler seed")
+    tune.add_argument("--workers", type=int, default=None, help="local workers (default: cores)")
+    tune.add_argument(
+        "--dask", default=None, metavar="ADDRESS", help="Dask scheduler, e.g. tcp://HOST:8786"
+    )
+    tune.add_argument(
+        "--storage", default=None,
+        help="Optuna storage URL (default: a journal file DIR/study.journal)",
+    )  # fmt: skip
+    tune.add_argument("--resume", action="store_true", help="continue the study in DIR")
+    tune.add_argument("--force", action="store_true", help="start afresh in a non-empty DIR")
+    tune.set_defaults(handler=command_tune)
 
     show = commands.add_parser("show", help="print the fully resolved scenario as TOML")
     _scenario_arguments(show)

@@ -133,9 +133,17 @@ def sit_to_stand(angle, cycle_time, t):
     fall = (SIT_PHASES[3] - SIT_PHASES[2]) * cycle_time
     if phase < SIT_PHASES[2]:
         s, s1, s2, s3 = smoothstep((phase - SIT_PHASES[0]) * cycle_time / rise)
-        return angle * s, angle * s1 / rise, angle * s2 / rise**2, angle * s3 / rise**3
+        return (
+            angle * s,
+            angle * s1 / rise,
+            angle * s2 / (rise * rise),
+            angle * s3 / (rise * rise * rise),
+        )
     s, s1, s2, s3 = smoothstep((phase - SIT_PHASES[2]) * cycle_time / fall)
-    return angle * (1.0 - s), -angle * s1 / fall, -angle * s2 / fall**2, -angle * s3 / fall**3
+    return (
+        angle * (1.0 - s), -angle * s1 / fall, -angle * s2 / (fall * fall),
+        -angle * s3 / (fall * fall * fall),
+    )  # fmt: skip
 
 
 @kernel
@@ -159,7 +167,7 @@ def joint_reference(gait, joint, t):
         start = 0.0  # the wearer's torque ramps in from nothing
     ramp = gait.ramp_time
     s, s1, s2, s3 = smoothstep(t / ramp)
-    s1, s2, s3 = s1 / ramp, s2 / ramp**2, s3 / ramp**3
+    s1, s2, s3 = s1 / ramp, s2 / (ramp * ramp), s3 / (ramp * ramp * ramp)
     delta = g - start
     return (
         start + s * delta,

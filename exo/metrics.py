@@ -5,6 +5,7 @@ import math
 import numpy as np
 
 SETTLING_BAND = 0.02  # settled: within 2 % of the step amplitude
+LIMIT_BAND = 0.02  # "at its limit": within 2 % of the pressure or valve range
 
 
 def _finite_or_none(value):
@@ -36,6 +37,15 @@ def compute(rollout, scenario):
     error = (theta - reference)[scored]
     rms = np.sqrt(np.mean(error**2)) if error.size else math.nan
     peak = np.max(np.abs(error)) if error.size else math.nan
+    hydraulics = scenario.plant.hydraulics
+    pressure = rollout.column("pressure")[scored]
+    current = rollout.column("valve_current")[scored]
+    span = hydraulics.supply_pressure - hydraulics.min_pressure
+    at_pressure_limit = (pressure > hydraulics.supply_pressure - LIMIT_BAND * span) | (
+        pressure < hydraulics.min_pressure + LIMIT_BAND * span
+    )
+    at_valve_limit = np.abs(current) > (1 - LIMIT_BAND) * hydraulics.max_valve_current
+    scored_time = t[scored][-1] - t[scored][0] if error.size > 1 else math.nan
     result = {
         "rms_error_rad": _finite_or_none(rms),
         "max_error_rad": _finite_or_none(peak),
@@ -44,6 +54,15 @@ def compute(rollout, scenario):
         "max_abs_pressure_pa": _finite_or_none(np.max(np.abs(rollout.column("pressure")))),
         "max_abs_hip_torque_nm": _finite_or_none(np.max(np.abs(rollout.column("hip_torque")))),
         "max_abs_valve_current": _finite_or_none(np.max(np.abs(rollout.column("valve_current")))),
+        "pressure_limit_fraction": _finite_or_none(
+            np.mean(at_pressure_limit) if error.size else math.nan
+        ),
+        "valve_saturation_fraction": _finite_or_none(
+            np.mean(at_valve_limit) if error.size else math.nan
+        ),
+        "valve_total_variation_per_s": _finite_or_none(
+            np.sum(np.abs(np.diff(current))) / scored_time if error.size > 1 else math.nan
+        ),
         "diverged": bool(rollout.diverged),
         "simulated_time_s": float(rollout.steps * scenario.timestep),
         "steps_per_second": _finite_or_none(rollout.steps_per_second),

@@ -89,3 +89,36 @@ def plot_error_vs(series, path, title, x_label="delay (s)", y_label="RMS error (
     axis.grid(alpha=0.3, which="both")
     axis.legend(fontsize=8)
     _save(figure, path)
+
+
+def plot_history(values, path):
+    """Trial values in order, with the best so far (an optimisation history)."""
+    figure, axis = plt.subplots(figsize=(7, 4))
+    best = [min(values[: k + 1]) for k in range(len(values))]
+    axis.plot(range(len(values)), values, "o", ms=4, alpha=0.6, label="trial")
+    axis.plot(range(len(values)), best, "C3-", lw=1.5, label="best so far")
+    if values and max(values) / max(min(values), 1e-12) > 30:
+        axis.set_yscale("log")
+    axis.set_xlabel("trial")
+    axis.set_ylabel("objective (deg)")
+    axis.set_title("optimisation history", fontsize=9)
+    axis.grid(alpha=0.3, which="both")
+    axis.legend(fontsize=8)
+    _save(figure, path)
+
+
+def plot_comparison(groups, path):
+    """Bars of the RMS error with the default and the tuned gains, per condition; ``groups``
+    maps a group name to (condition labels, default values, tuned values)."""
+    figure, axes = plt.subplots(1, len(groups), figsize=(5 * len(groups), 4.5), squeeze=False)
+    for axis, (name, (labels, default, tuned)) in zip(axes[0], groups.items(), strict=True):
+        positions = range(len(labels))
+        axis.bar([p - 0.2 for p in positions], default, 0.4, label="default gains")
+        axis.bar([p + 0.2 for p in positions], tuned, 0.4, label="tuned gains")
+        axis.set_xticks(list(positions))
+        axis.set_xticklabels([label.replace(", ", "\n") for label in labels], fontsize=6)
+        axis.set_ylabel("RMS hip error (deg)")
+        axis.set_title(f"{name} conditions", fontsize=9)
+        axis.grid(alpha=0.3, axis="y")
+        axis.legend(fontsize=8)
+    _save(figure, path)

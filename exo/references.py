@@ -50,8 +50,8 @@ def smooth_step(amplitude, bandwidth, tau):
     x3 = x2 * x
     value = amplitude * (1.0 - decay * (1.0 + x + 0.5 * x2 + x3 / 6.0))
     first = amplitude * bandwidth * decay * x3 / 6.0
-    second = amplitude * bandwidth**2 * decay * (0.5 * x2 - x3 / 6.0)
-    third = amplitude * bandwidth**3 * decay * (x - x2 + x3 / 6.0)
+    second = amplitude * bandwidth * bandwidth * decay * (0.5 * x2 - x3 / 6.0)
+    third = amplitude * bandwidth * bandwidth * bandwidth * decay * (x - x2 + x3 / 6.0)
     return value, first, second, third
 
 
@@ -64,7 +64,7 @@ def sinusoid(amplitude, phase, rate, rate1):
     value = amplitude * s
     first = amplitude * c * rate
     second = amplitude * (c * rate1 - s * rate * rate)
-    third = amplitude * (-c * rate**3 - 3.0 * s * rate * rate1)
+    third = amplitude * (-c * rate * rate * rate - 3.0 * s * rate * rate1)
     return value, first, second, third
 
 
@@ -88,7 +88,7 @@ def evaluate(signal, t):
             )
         else:
             omega1 = 2.0 * math.pi * signal.frequency_end
-            phase = omega0 * signal.sweep_time + 0.5 * sweep * signal.sweep_time**2
+            phase = omega0 * signal.sweep_time + 0.5 * sweep * signal.sweep_time * signal.sweep_time
             phase += omega1 * (tau - signal.sweep_time)
             value, first, second, third = sinusoid(signal.amplitude, phase, omega1, 0.0)
     return value + signal.offset, first, second, third

@@ -102,18 +102,31 @@ class SmcSettings(_Section):
     switching: Literal["saturation", "sign"] = Field(
         "saturation", description="switching function sat(S/Phi) or sgn(S)"
     )
+    pressure_drop_floor: float = Field(
+        0.02,
+        gt=0,
+        le=1,
+        description="least valve pressure drop the current is computed for, "
+        "x supply pressure (u = u0/sqrt(max(floor, Ps - sgn(u0) P_L)))",
+    )
 
 
 class ObserverSettings(_Section):
     """Delayed-output observer; gains and delays default from the sensor delay."""
 
     gain: list[float] = Field(
-        [], max_length=3, description="[L1 1/s, L2 1/s^2, L3 Pa/(rad s)]; [] = [0.37/D, 0, 0]"
-    )
+        [], max_length=3,
+        description="[L1 1/s, L2 1/s^2, L3 Pa/(rad s)]; [] = [gain_delay_product/D, 0, 0]",
+    )  # fmt: skip
     delays: list[Annotated[float, Field(ge=0, le=10)]] = Field(
-        [],
-        max_length=2,
-        description="[D1, D2] the estimate is compared at, s; [] = the sensor delay",
+        [], max_length=2,
+        description="[D1, D2] the estimate is compared at, s; [] = delay_ratio x sensor delay",
+    )  # fmt: skip
+    gain_delay_product: float = Field(
+        0.37, gt=0, lt=1.5708, description="L1*D when gain = [] (stable below pi/2; 1/e is best)"
+    )
+    delay_ratio: float = Field(
+        1.0, ge=0, le=3, description="the delay the observer assumes, x the sensor delay"
     )
 
 
@@ -293,11 +306,12 @@ class Scenario(_Section):
                 self.metrics.start = 1.0
         observer = self.controller.observer
         if not observer.delays:
-            observer.delays = [self.sensor.delay, self.sensor.delay]
+            observer.delays = [observer.delay_ratio * self.sensor.delay] * 2
         elif len(observer.delays) == 1:
             observer.delays = observer.delays * 2
         if not observer.gain:
-            observer.gain = [default_gain(0.5 * sum(observer.delays)), 0.0, 0.0]
+            delay = 0.5 * sum(observer.delays)
+            observer.gain = [default_gain(delay, observer.gain_delay_product), 0.0, 0.0]
         elif len(observer.gain) != 3:
             raise ValueError("controller.observer.gain needs 3 values [L1, L2, L3]")
         for signal in (self.reference, self.controller.current):

@@ -159,6 +159,7 @@ def loop_config(scenario, model):
             switching_gain=ctl.smc.switching_gain,
             boundary_layer=ctl.smc.boundary_layer,
             switching=SIGN if ctl.smc.switching == "sign" else SATURATION,
+            drop_floor=ctl.smc.pressure_drop_floor * nominal.supply_pressure,
         ),
         observer=ObserverGains(
             gain_angle=ctl.observer.gain[0],

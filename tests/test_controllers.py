@@ -16,7 +16,7 @@ from exo.hydraulics import HydraulicParameters
 INERTIA = 0.06
 HYDRAULICS = HydraulicParameters(max_valve_current=1e3)  # no saturation in these checks
 MODEL = HYDRAULICS.servo_model()
-GAINS = SlidingModeGains(1600.0, 80.0, 150.0, 200.0, 2.0, SATURATION)
+GAINS = SlidingModeGains(1600.0, 80.0, 150.0, 200.0, 2.0, SATURATION, 1e5)
 
 
 def servo_rates(x, current, load_torque=0.0):
