@@ -202,7 +202,7 @@ def _distributions(space):
 
 
 def _write_outputs(out, study, space, base_raw, assignments, labels, description):
-    """best.toml, trials.csv and history.png from the study so far."""
+    """best.toml and trials.csv from the study so far; returns the best trial."""
     import optuna
 
     out = pathlib.Path(out)
@@ -234,9 +234,6 @@ def _write_outputs(out, study, space, base_raw, assignments, labels, description
             writer.writerow(
                 [t.number, t.state.name, t.value, *[t.params.get(p.key) for p in space], *rms]
             )
-    from exo import plots
-
-    plots.plot_history([t.value for t in complete], out / "history.png")
     return best
 
 
@@ -293,6 +290,12 @@ def run(name, trials, out, assignments=(), params=(), conditions=DEFAULT_CONDITI
                 bar.close()
         elapsed = time.perf_counter() - started
         best = _write_outputs(out, study, space, base_raw, assignments, labels, description)
+        from exo import plots
+
+        plots.plot_history(
+            [t.value for t in study.get_trials() if t.state == optuna.trial.TrialState.COMPLETE],
+            out / "history.png",
+        )
         summary = _compare(
             pool, out, raws, labels, holdout_raws, holdout_labels, weights, best, defaults
         )
