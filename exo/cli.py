@@ -91,8 +91,9 @@ def command_run(args):
         frames = _render(out, pathlib.Path(out) / "video.mp4", args)
         written.append(f"video.mp4 ({frames} frames)")
     rms = scores["rms_error_deg"]
+    overrides = f" with {', '.join(args.assignments)}" if args.assignments else ""
     print(
-        f"{the_scenario.description or args.scenario}\n"
+        f"{args.scenario}{overrides}\n"
         f"  {rollout.message}: RMS hip error {'n/a' if rms is None else f'{rms:.3f} deg'}, "
         f"peak pressure {scores['max_abs_pressure_pa'] / 1e6:.2f} MPa, "
         f"{scores['steps_per_second']:,.0f} steps/s ({rollout.backend})\n"

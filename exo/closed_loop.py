@@ -27,7 +27,7 @@ from exo.references import Signal, evaluate
 OBSERVER_SMC, SMC, PID, OPEN_LOOP = 0, 1, 2, 3
 CONTROLLER_KINDS = {"observer-smc": OBSERVER_SMC, "smc": SMC, "pid": PID, "open-loop": OPEN_LOOP}
 
-RUNNING, DIVERGED = 0, 1
+RUNNING, NOT_FINITE, BEYOND_ANGLE = 0, 1, 2  # loop status; the last two: diverged
 
 COLUMNS = (
     "t",  # s
@@ -193,8 +193,8 @@ def run_steps(
     """Run up to ``steps`` closed-loop steps from time t (s), logging every ``log_every``
     steps into ``log`` (columns :data:`COLUMNS`) from ``row`` on.
 
-    Returns (steps done, rows written, status); stops early as DIVERGED when the state is
-    no longer finite or |theta| exceeds the divergence angle.
+    Returns (steps done, rows written, status); stops early, as NOT_FINITE or
+    BEYOND_ANGLE, when the state is no longer finite or |theta| exceeds the divergence angle.
     """
     dt = cfg.timestep
     last = state.last
@@ -217,9 +217,9 @@ def run_steps(
                 log[row, column] = last[column]
             row += 1
         if not (math.isfinite(theta) and math.isfinite(omega) and math.isfinite(pressure)):
-            return k, row, DIVERGED
+            return k, row, NOT_FINITE
         if abs(theta) > cfg.divergence_angle:
-            return k, row, DIVERGED
+            return k, row, BEYOND_ANGLE
         physics_step2(model, data)
         t += dt
     return steps, row, RUNNING

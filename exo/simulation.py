@@ -19,7 +19,15 @@ from controllers.pid import PidGains
 from controllers.smc import SATURATION, SIGN, SlidingModeGains
 from exo import closed_loop, gait, leg, models, native
 from exo.actuator import hydraulic_callback
-from exo.closed_loop import COLUMNS, CONTROLLER_KINDS, DIVERGED, LoopConfig, LoopState
+from exo.closed_loop import (
+    BEYOND_ANGLE,
+    COLUMNS,
+    CONTROLLER_KINDS,
+    NOT_FINITE,
+    RUNNING,
+    LoopConfig,
+    LoopState,
+)  # fmt: skip
 from exo.gait import ANKLE, GAIT, HIP, KNEE, SIT_TO_STAND, GaitReference, joint_reference
 from exo.references import CONSTANT, PERIODIC_KINDS, SIGNAL_KINDS, Signal
 from exo.scenario import Scenario
@@ -304,14 +312,14 @@ class ClosedLoop:
             )
         else:
             run_steps, handles, callback = closed_loop.run_steps, (m, d), None
-        status = closed_loop.RUNNING
+        status = RUNNING
         wall = 0.0
         with hydraulic_callback(callback):
             run_steps(  # zero steps: compiles (or loads) the native loop outside the timing
                 *handles, d.qpos, d.qvel, d.act, d.ctrl, d.sensordata, d.time, self.step, 0,
                 cfg, self.state, self.log, self.row,
             )  # fmt: skip
-            while self.step < self.steps and status != DIVERGED:
+            while self.step < self.steps and status == RUNNING:
                 steps = min(CHUNK_STEPS, self.steps - self.step)
                 state = self.state._replace(noise=self._noise(steps))
                 start = time.perf_counter()
@@ -323,9 +331,13 @@ class ClosedLoop:
                 self.step += done
                 if progress is not None:
                     progress(done)
-        diverged = status == DIVERGED
+        diverged = status != RUNNING
+        reason = {
+            NOT_FINITE: "the state is no longer finite",
+            BEYOND_ANGLE: f"|hip angle| exceeded {cfg.divergence_angle} rad (metrics.divergence_angle)",
+        }
         message = (
-            f"diverged at t = {d.time:.4f} s: the state left its bounds; trace kept up to there"
+            f"diverged at t = {d.time:.4f} s ({reason[status]}); the trace is kept up to there"
             if diverged
             else "completed"
         )

@@ -9,7 +9,9 @@
 -->
 <mujoco model="paper_bench">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
-  <option timestep="1e-4" gravity="0 0 0" integrator="Euler"/>
+  <option timestep="1e-4" gravity="0 0 0" integrator="Euler">
+    <flag autoreset="disable"/>  <!-- a diverging run ends as diverged, not silently reset -->
+  </option>
 
   <visual>
     <global offwidth="1280" offheight="720"/>

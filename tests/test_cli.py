@@ -134,3 +134,20 @@ def test_help_lists_options_with_units():
     assert "--video" in run_help and "pixels" in run_help and "SI units" in run_help
     listing = exo("scenarios").stdout
     assert "hip-gait" in listing and "paper-bench" in listing
+
+
+def test_a_diverging_run_stops_says_so_and_keeps_its_trace(tmp_path):
+    out = tmp_path / "unstable"
+    # a 100 times stiffer oil at a 1 ms step: the hydraulic mode is beyond the integrator
+    result = exo(
+        "run", "paper-bench", "--set", "controller.kind=open-loop", "--set", "timestep=1e-3",
+        "--set", "plant.hydraulics.bulk_modulus=7.45e10", "--out", str(out),
+    )  # fmt: skip
+    assert result.returncode == 3
+    assert "diverged at t =" in result.stdout
+    scores = json.loads((out / "metrics.json").read_text())
+    assert scores["diverged"] is True and scores["simulated_time_s"] < 5.0
+    with open(out / "trace.csv") as handle:
+        rows = list(csv.DictReader(handle))
+    assert float(rows[-1]["t"]) == pytest.approx(scores["simulated_time_s"], abs=2e-3)
+    assert (out / "scenario.toml").is_file()

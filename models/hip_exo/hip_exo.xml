@@ -13,7 +13,9 @@
 -->
 <mujoco model="hip_exo">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
-  <option timestep="1e-4" integrator="implicitfast"/>
+  <option timestep="1e-4" integrator="implicitfast">
+    <flag autoreset="disable"/>  <!-- a diverging run ends as diverged, not silently reset -->
+  </option>
 
   <default>
     <default class="hip_exo">
