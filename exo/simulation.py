@@ -334,7 +334,7 @@ class ClosedLoop:
         diverged = status != RUNNING
         reason = {
             NOT_FINITE: "the state is no longer finite",
-            BEYOND_ANGLE: f"|hip angle| beyond metrics.divergence_angle = {cfg.divergence_angle} rad",
+            BEYOND_ANGLE: f"|hip angle| > metrics.divergence_angle = {cfg.divergence_angle} rad",
         }
         message = (
             f"diverged at t = {d.time:.4f} s ({reason[status]}); the trace is kept up to there"
