@@ -103,11 +103,11 @@ class SmcSettings(_Section):
         "saturation", description="switching function sat(S/Phi) or sgn(S)"
     )
     pressure_drop_floor: float = Field(
-        0.02,
+        1e-6,
         gt=0,
         le=1,
-        description="least valve pressure drop the current is computed for, "
-        "x supply pressure (u = u0/sqrt(max(floor, Ps - sgn(u0) P_L)))",
+        description="least valve pressure drop the current is computed for, x supply pressure "
+        "(u = u0/sqrt(max(floor, Ps - sgn(u0) P_L))); about 0.02 calms the valve at the limit",
     )
 
 
