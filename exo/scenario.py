@@ -171,26 +171,24 @@ class WearerSettings(_Section):
     ankle_stiffness: float = Field(2e3, gt=0, le=1e6, description="ankle servo stiffness, N m/rad")
 
 
-NominalHydraulics = create_model(
-    "NominalHydraulics",
-    __base__=_Section,
-    __doc__="What the controller believes of the hydraulics; unset keys equal the plant's.",
-    **{
-        name: (Annotated[float | None, *info.metadata], Field(None, description=info.description))
-        for name, info in HydraulicParameters.model_fields.items()
-    },
-)
+def _believed(settings, what):
+    """A section with the fields of ``settings``, each optional: unset means the plant's."""
+    return create_model(
+        f"Nominal{settings.__name__}",
+        __base__=_Section,
+        __doc__=f"What the controller believes of the {what}; unset keys equal the plant's.",
+        **{
+            name: (
+                Annotated[float | None, *info.metadata],
+                Field(None, description=info.description),
+            )
+            for name, info in settings.model_fields.items()
+        },
+    )
 
 
-NominalExo = create_model(
-    "NominalExo",
-    __base__=_Section,
-    __doc__="What the controller believes of the exoskeleton; unset keys equal the plant's.",
-    **{
-        name: (Annotated[float | None, *info.metadata], Field(None, description=info.description))
-        for name, info in ExoSettings.model_fields.items()
-    },
-)
+NominalHydraulics = _believed(HydraulicParameters, "hydraulics")
+NominalExo = _believed(ExoSettings, "exoskeleton")
 
 
 class NominalSettings(_Section):
