@@ -104,11 +104,17 @@ def objective(scores, weights):
     )
 
 
-def run_condition(raw):
-    """Simulate one validated scenario dict and return its metrics (runs on Dask workers)."""
-    the_scenario = scenario.validate(raw)
-    rollout = simulation.simulate(the_scenario)
-    return metrics.compute(rollout, the_scenario)
+def run_conditions(raws):
+    """Simulate scenario dicts one after another; their metrics, None for a failed one
+    (runs on Dask workers)."""
+    results = []
+    for raw in raws:
+        try:
+            the_scenario = scenario.validate(raw)
+            results.append(metrics.compute(simulation.simulate(the_scenario), the_scenario))
+        except Exception:  # noqa: BLE001 - a failed condition scores as diverged
+            results.append(None)
+    return results
 
 
 class LocalPool:
@@ -126,7 +132,8 @@ class LocalPool:
 
 
 class DaskPool:
-    """Conditions as Dask tasks on a distributed cluster, through Dask's own client."""
+    """Conditions as Dask tasks on a distributed cluster, through Dask's own client: one
+    task per worker, each running its share of the conditions."""
 
     def __init__(self, address):
         from distributed import Client
@@ -134,13 +141,19 @@ class DaskPool:
         self.client = Client(address)
 
     def map(self, raws):
-        futures = self.client.map(run_condition, raws, pure=False)
-        results = []
-        for future in futures:
+        workers = max(1, len(self.client.scheduler_info(n_workers=-1)["workers"]))
+        shares = [list(range(k, len(raws), workers)) for k in range(min(workers, len(raws)))]
+        futures = [
+            self.client.submit(run_conditions, [raws[i] for i in share], pure=False)
+            for share in shares
+        ]
+        results = [None] * len(raws)
+        for share, future in zip(shares, futures, strict=True):
             try:
-                results.append(future.result())
-            except Exception:  # noqa: BLE001 - a failed condition scores as diverged
-                results.append(None)
+                for index, scores in zip(share, future.result(), strict=True):
+                    results[index] = scores
+            except Exception:  # noqa: BLE001 - a lost worker: its conditions score as diverged
+                pass
         return results
 
     def close(self):
