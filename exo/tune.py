@@ -135,10 +135,16 @@ class DaskPool:
     """Conditions as Dask tasks on a distributed cluster, through Dask's own client: one
     task per worker, each running its share of the conditions."""
 
-    def __init__(self, address):
+    def __init__(self, address, timeout_s=20):
         from distributed import Client
 
-        self.client = Client(address)
+        try:
+            self.client = Client(address, timeout=timeout_s)
+        except (OSError, TimeoutError, ValueError) as error:
+            reason = str(error).splitlines()[0] if str(error) else type(error).__name__
+            raise scenario.ScenarioError(
+                f"--dask: no Dask scheduler answers at '{address}' ({reason})"
+            ) from None
 
     def map(self, raws):
         workers = max(1, len(self.client.scheduler_info(n_workers=-1)["workers"]))
@@ -264,15 +270,16 @@ def run(name, trials, out, assignments=(), params=(), conditions=DEFAULT_CONDITI
     )
     out = pathlib.Path(out)
     journal = out / "study.journal"
-    if not (resume and journal.exists()):
+    fresh = not (resume and journal.exists())
+    if fresh:
         files.check_output(out, force)
-        if journal.exists():
-            journal.unlink()
-    out.mkdir(parents=True, exist_ok=True)
     description = scenario.validate(base_raw).description
 
     pool = DaskPool(dask) if dask else LocalPool(workers)
     try:
+        if fresh and journal.exists():
+            journal.unlink()
+        out.mkdir(parents=True, exist_ok=True)
         study = _study(storage, f"exo-tune-{name}", sampler, seed, out)
         import optuna
 
