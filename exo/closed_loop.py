@@ -110,6 +110,20 @@ def physics_step2(model, data):
 
 
 @kernel
+def wearer_step(t, ctrl, cfg, knee, knee_velocity, ankle, ankle_velocity):
+    """The wearer's part: knee and ankle servo targets (leading by kv/kp times the
+    velocity) and the wearer's own hip torque (N m), which is returned."""
+    if cfg.knee_actuator >= 0:
+        ctrl[cfg.knee_actuator] = knee + cfg.knee_lead * knee_velocity
+        ctrl[cfg.ankle_actuator] = ankle + cfg.ankle_lead * ankle_velocity
+    wearer = 0.0
+    if cfg.wearer_actuator >= 0 and cfg.follows_gait:
+        wearer = cfg.wearer_torque_gain * joint_reference(cfg.gait, HIP_MOMENT, t)[0]
+        ctrl[cfg.wearer_actuator] = wearer
+    return wearer
+
+
+@kernel
 def control_step(t, step, sensordata, ctrl, cfg, state):
     """Compute and write the valve current (and the wearer's servo targets) at time t.
 
@@ -130,13 +144,7 @@ def control_step(t, step, sensordata, ctrl, cfg, state):
         ankle, ankle1, ankle2, _ = joint_reference(cfg.gait, ANKLE, t)
     else:
         ref, ref1, ref2, ref3 = evaluate(cfg.reference, t)
-    wearer = 0.0
-    if cfg.knee_actuator >= 0:
-        ctrl[cfg.knee_actuator] = knee + cfg.knee_lead * knee1
-        ctrl[cfg.ankle_actuator] = ankle + cfg.ankle_lead * ankle1
-    if cfg.wearer_actuator >= 0 and cfg.follows_gait:
-        wearer = cfg.wearer_torque_gain * joint_reference(cfg.gait, HIP_MOMENT, t)[0]
-        ctrl[cfg.wearer_actuator] = wearer
+    wearer = wearer_step(t, ctrl, cfg, knee, knee1, ankle, ankle1)
 
     model = cfg.model
     estimate = state.estimate

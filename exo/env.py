@@ -24,7 +24,7 @@ from dm_control.suite import base  # noqa: E402
 from dm_control.utils import rewards  # noqa: E402
 from dm_env import specs  # noqa: E402
 
-from exo import gait, models, native, references, scenario, simulation  # noqa: E402
+from exo import closed_loop, gait, models, native, references, scenario, simulation  # noqa: E402
 from exo.actuator import hydraulic_callback  # noqa: E402
 
 CONTROL_TIMESTEP = 1e-3  # s: the valve current is held for 10 physics steps
@@ -90,14 +90,12 @@ class HipTracking(base.Task):
         (and the wearer adds its own hip torque, if the scenario says so)."""
         cfg = self._cfg
         time = physics.data.time
-        if cfg.knee_actuator >= 0 and cfg.follows_gait:
+        if cfg.follows_gait:
             knee = gait.joint_reference(cfg.gait, gait.KNEE, time)
             ankle = gait.joint_reference(cfg.gait, gait.ANKLE, time)
-            physics.data.ctrl[cfg.knee_actuator] = knee[0] + cfg.knee_lead * knee[1]
-            physics.data.ctrl[cfg.ankle_actuator] = ankle[0] + cfg.ankle_lead * ankle[1]
-        if cfg.wearer_actuator >= 0 and cfg.follows_gait:
-            moment = gait.joint_reference(cfg.gait, gait.HIP_MOMENT, time)[0]
-            physics.data.ctrl[cfg.wearer_actuator] = cfg.wearer_torque_gain * moment
+            closed_loop.wearer_step(
+                time, physics.data.ctrl, cfg, knee[0], knee[1], ankle[0], ankle[1]
+            )
         limit = cfg.model.max_valve_current
         physics.data.ctrl[cfg.valve_actuator] = np.clip(np.asarray(action).item(), -limit, limit)
 
