@@ -17,6 +17,9 @@ BENCH_XML = MODELS_DIR / "paper_bench.xml"
 
 HIP_ACTUATOR = "hip"
 HIP_JOINT = "hip"
+# The angle and velocity are position- and velocity-stage sensors, read at time t; the torque
+# (the pressure transducer, actuatorfrc) is an acceleration-stage sensor, so the pressure the
+# controller reads is one physics step (1e-4 s) older than the angle.
 DELAYED_SENSORS = ("hip_angle", "hip_velocity", "hip_torque")
 INTERPOLATION = {"zoh": 0, "linear": 1, "cubic": 2}
 
