@@ -51,16 +51,6 @@ def switching_function(surface, boundary_layer, switching):
 
 
 @kernel
-def sliding_surface(angle, velocity, pressure, ref, ref1, ref2, inertia, load_torque, model, gains):
-    """The surface S (rad/s^2) at the state (angle rad, velocity rad/s, pressure Pa)."""
-    acceleration = (
-        model.displacement * pressure - model.damping * velocity - load_torque
-    ) / inertia
-    e2 = acceleration - ref2
-    return e2 + gains.lambda2 * (velocity - ref1) + gains.lambda1 * (angle - ref)
-
-
-@kernel
 def sliding_mode_current(
     angle,
     velocity,

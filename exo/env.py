@@ -70,7 +70,6 @@ class HipTracking(base.Task):
     """Track the scenario's hip reference with the valve current as the action."""
 
     def __init__(self, the_scenario, model, random=None):
-        self._scenario = the_scenario
         self._cfg = simulation.loop_config(the_scenario, model)
         super().__init__(random=random)
 

@@ -23,8 +23,6 @@ from exo import files, simulation
 
 GHOST_RGBA = (0.3, 0.9, 1.0, 0.22)
 GHOST_INFLATION = 1.04  # the ghost's geoms a little larger, so they never z-fight the leg
-DEFAULT_SIZE = (640, 480)
-DEFAULT_FPS = 30
 
 
 class RenderingError(RuntimeError):
