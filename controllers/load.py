@@ -45,6 +45,9 @@ class LegModel(NamedTuple):
     gravity: float  # m/s^2
 
 
+EMPTY_LEG = LegModel(*([0.0] * len(LegModel._fields)))  # no segments: a fixed inertia alone
+
+
 class LoadModel(NamedTuple):
     """The controller's load model: LEG uses ``leg``; NONE has a fixed ``inertia`` and no load."""
 

@@ -13,15 +13,56 @@ angle estimates, one per step) and ``cursor`` (1 int: the number of stored sampl
 """
 
 import math
-from typing import NamedTuple
+from typing import Annotated, NamedTuple
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
 
 from controllers.kernel import kernel
 from controllers.servo_model import flow_command
 
 OPTIMAL_GAIN_DELAY_PRODUCT = 0.37  # L1*D near 1/e gives the fastest non-oscillating error decay
 MIN_DELAY_FOR_GAIN = 0.01  # s: the default gain at delay 0 is 0.37/0.01 = 37 1/s
+STABILITY_LIMIT = math.pi / 2  # L1*D beyond this: the estimate's error grows
+
+
+class ObserverSettings(BaseModel):
+    """Delayed-output observer; its gain and delays default from the sensor delay."""
+
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+    gain: list[float] = Field(
+        [], max_length=3,
+        description="[L1 1/s, L2 1/s^2, L3 Pa/(rad s)]; [] = [gain_delay_product/D, 0, 0]",
+    )  # fmt: skip
+    delays: list[Annotated[float, Field(ge=0, le=10)]] = Field(
+        [], max_length=2,
+        description="[D1, D2] the estimate is compared at, s; [] = delay_ratio x sensor delay",
+    )  # fmt: skip
+    gain_delay_product: float = Field(
+        OPTIMAL_GAIN_DELAY_PRODUCT, gt=0, lt=STABILITY_LIMIT,
+        description="L1*D when gain = [] (stable below pi/2; 1/e is best)",
+    )  # fmt: skip
+    delay_ratio: float = Field(
+        1.0, ge=0, le=3, description="the delay the observer assumes, x the sensor delay"
+    )
+
+    def derive(self, sensor_delay):
+        """Fill the gain and the delays left empty from the sensor delay (s); returns the
+        names of the fields filled."""
+        filled = []
+        if not self.delays:
+            self.delays = [self.delay_ratio * sensor_delay] * 2
+            filled.append("delays")
+        elif len(self.delays) == 1:
+            self.delays = self.delays * 2
+        if not self.gain:
+            delay = 0.5 * sum(self.delays)
+            self.gain = [default_gain(delay, self.gain_delay_product), 0.0, 0.0]
+            filled.append("gain")
+        elif len(self.gain) != 3:
+            raise ValueError("controller.observer.gain needs 3 values [L1, L2, L3]")
+        return filled
 
 
 class ObserverGains(NamedTuple):
@@ -33,6 +74,13 @@ class ObserverGains(NamedTuple):
     delay_1: float  # D1, s
     delay_2: float  # D2, s
     timestep: float  # s, the observer's integration step (the control period)
+
+
+def observer_gains(settings, timestep):
+    """ObserverGains of derived ObserverSettings at the control period ``timestep`` (s)."""
+    delay_1, delay_2 = settings.delays
+    gain_angle, gain_velocity, gain_pressure = settings.gain
+    return ObserverGains(gain_angle, gain_velocity, gain_pressure, delay_1, delay_2, timestep)
 
 
 def default_gain(delay, gain_delay_product=OPTIMAL_GAIN_DELAY_PRODUCT):

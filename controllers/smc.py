@@ -14,15 +14,45 @@ by S' = -ks*S - K*sat(S/Phi):
 Corrections against the printed paper: the switching term's sign and its missing phi2, the
 linear reaching term ks*S (without it the literal gains never leave S(0)), and r''' from a
 pre-filtered reference.
+
+The ``smc`` controller applies it to the late measurements as if they were the state: the
+uncompensated case, whose delay margin is a few milliseconds.
 """
 
-from typing import NamedTuple
+from typing import Literal, NamedTuple
 
+from pydantic import BaseModel, ConfigDict, Field
+
+from controllers.base import Controller, no_state
 from controllers.kernel import kernel
-from controllers.servo_model import valve_current_for
+from controllers.load import LoadModel, hip_load
+from controllers.servo_model import ServoModel, valve_current_for
 
 SATURATION = 0  # boundary-layer switching sat(S/Phi)
 SIGN = 1  # discontinuous switching sgn(S)
+SWITCHING = {"saturation": SATURATION, "sign": SIGN}
+
+
+class SmcSettings(BaseModel):
+    """Sliding-mode gains; lambda1 = wc^2, lambda2 = 2*wc put a double pole at -wc."""
+
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+    lambda1: float = Field(1600.0, ge=0, description="surface position gain, 1/s^2")
+    lambda2: float = Field(80.0, ge=0, description="surface velocity gain, 1/s")
+    reaching_gain: float = Field(150.0, ge=0, description="linear reaching gain ks, 1/s")
+    switching_gain: float = Field(200.0, ge=0, description="switching gain K, rad/s^3")
+    boundary_layer: float = Field(2.0, ge=0, description="boundary layer Phi, rad/s^2")
+    switching: Literal[tuple(SWITCHING)] = Field(
+        "saturation", description="switching function sat(S/Phi) or sgn(S)"
+    )
+    pressure_drop_floor: float = Field(
+        1e-6,
+        gt=0,
+        le=1,
+        description="least valve pressure drop the current is computed for, x supply pressure "
+        "(u = u0/sqrt(max(floor, Ps - sgn(u0) P_L))); about 0.02 calms the valve at the limit",
+    )
 
 
 class SlidingModeGains(NamedTuple):
@@ -91,3 +121,55 @@ def sliding_mode_current(
         - gains.switching_gain * switching
     ) / (phi2 * model.flow_gain)
     return valve_current_for(flow_cmd, pressure, model, gains.drop_floor)
+
+
+def sliding_mode_gains(settings, servo):
+    """SlidingModeGains of SmcSettings for the believed ServoModel."""
+    return SlidingModeGains(
+        lambda1=settings.lambda1,
+        lambda2=settings.lambda2,
+        reaching_gain=settings.reaching_gain,
+        switching_gain=settings.switching_gain,
+        boundary_layer=settings.boundary_layer,
+        switching=SWITCHING[settings.switching],
+        drop_floor=settings.pressure_drop_floor * servo.supply_pressure,
+    )
+
+
+class SmcGains(NamedTuple):
+    """The SMC on the late measurements: its servo and load models and its surface."""
+
+    servo: ServoModel
+    load: LoadModel
+    sliding_mode: SlidingModeGains
+
+
+def smc_gains(settings, nominal):
+    """SmcGains from the controller settings and the Nominal model."""
+    return SmcGains(nominal.servo, nominal.load, sliding_mode_gains(settings.smc, nominal.servo))
+
+
+@kernel
+def smc_step(gains, state, t, measured, reference, pose):
+    """The SMC fed the late measurements as if they were the state."""
+    angle, velocity, pressure = measured
+    knee, knee1, knee2, ankle, ankle1, ankle2 = pose
+    inertia, load_torque, load_rate = hip_load(
+        gains.load, angle, velocity, knee, knee1, knee2, ankle, ankle1, ankle2
+    )
+    current = sliding_mode_current(
+        angle, velocity, pressure, reference[0], reference[1], reference[2], reference[3],
+        inertia, load_torque, load_rate, gains.servo, gains.sliding_mode,
+    )  # fmt: skip
+    return current, angle, load_torque
+
+
+CONTROLLER = Controller(
+    name="smc",
+    description="the SMC on the late measurements (the uncompensated case)",
+    sections={"smc": SmcSettings()},
+    gains=smc_gains,
+    new_state=no_state,
+    step=smc_step,
+    gains_type=SmcGains,
+)

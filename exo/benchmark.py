@@ -21,7 +21,7 @@ import time
 
 import mujoco
 
-from exo import batch, leg, native, scenario, simulation
+from exo import batch, native, plant, scenario, simulation
 from exo.actuator import hydraulic_callback
 
 
@@ -30,13 +30,15 @@ def _median_rate(measure, repeats):
 
 
 def _bare_model(the_scenario):
-    """The scenario's leg with the hydraulic actuator replaced by a plain motor."""
-    spec = leg.plant_spec(the_scenario)
-    motor = spec.actuator("hip")
-    motor.dyntype = mujoco.mjtDyn.mjDYN_NONE
-    motor.actdim = 0
-    motor.actlimited = mujoco.mjtLimited.mjLIMITED_FALSE
-    motor.gainprm = [1.0] + [0.0] * 9
+    """The scenario's plant with every hydraulic actuator replaced by a plain motor."""
+    domain = plant.domain(the_scenario)
+    spec = domain.spec(the_scenario)
+    for hip in domain.model_parts(the_scenario).hips:
+        motor = spec.actuator(hip.actuator)
+        motor.dyntype = mujoco.mjtDyn.mjDYN_NONE
+        motor.actdim = 0
+        motor.actlimited = mujoco.mjtLimited.mjLIMITED_FALSE
+        motor.gainprm = [1.0] + [0.0] * 9
     return spec.compile()
 
 
@@ -88,8 +90,8 @@ def measure(repeats=5, steps=100_000, workers=None, rollouts=None):
     gait = scenario.load("hip-gait", [f"duration={steps * dt}"])
     python_gait = scenario.load("hip-gait", [f"duration={min(steps, 20_000) * dt}"])
     bare_model = _bare_model(gait)
-    hydraulic_model = simulation.plant_model(gait)
-    simulation.simulate(python_gait.model_copy(update={"duration": 0.01}))  # warm the caches
+    hydraulic_model = plant.plant_model(gait)
+    simulation.simulate(scenario.load("hip-gait", ["duration=0.01"]))  # warm the caches
 
     bare = _median_rate(lambda: c_steps_per_second(bare_model, steps), repeats)
     with hydraulic_callback(native.act_dyn()):

@@ -1,8 +1,14 @@
-"""The leg as a dm_control environment, in the style of the dm_control suite.
+"""A scenario as a dm_control environment, in the style of the dm_control suite.
 
-The agent is the controller: its action is the valve current (V). It observes what a
-controller on the real exoskeleton would: the late hip angle and velocity, the late load
-pressure, and the reference. The reward is the tracking of the true hip angle.
+The agent is the controller: its action is each hip's valve current (V, bounded by the
+plant's valve). It observes what a controller on the real exoskeleton would: the late hip
+angles and velocities, the late load pressures, and the references. The reward is the
+tracking of the true hip angles.
+
+The physics steps through the closed loop's own code (:mod:`exo.loop`, native when numba
+works) with the action as an open-loop valve current held over the control step: the
+wearer's servos, the valve limits, the sensor delays and noise, and the reset to rest are
+those of ``exo run``, and a copy of the physics continues exactly as the original.
 
     from exo import env
     environment = env.load("hip-gait", ["sensor.delay=0.5"])
@@ -24,118 +30,154 @@ from dm_control.suite import base  # noqa: E402
 from dm_control.utils import rewards  # noqa: E402
 from dm_env import specs  # noqa: E402
 
-from exo import closed_loop, gait, models, native, references, scenario, simulation  # noqa: E402
-from exo.actuator import hydraulic_callback  # noqa: E402
+from controllers.open_loop import OpenLoopGains  # noqa: E402
+from controllers.signals import CONSTANT, Signal  # noqa: E402
+from exo import loop, plant, scenario, simulation  # noqa: E402
+from exo.references import leg_reference  # noqa: E402
 
 CONTROL_TIMESTEP = 1e-3  # s: the valve current is held for 10 physics steps
 TRACKING_BOUND = 0.01  # rad: full reward inside this error
 TRACKING_MARGIN = 0.1  # rad: the reward falls to 0.1 at this error beyond the bound
 
 
+def held_current(current):
+    """The open-loop gains of a constant valve current (V)."""
+    return OpenLoopGains(Signal(CONSTANT, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, float(current)))
+
+
 class Physics(dm_mujoco.Physics):
-    """The leg's physics with named accessors; every step runs with the hydraulic callback."""
+    """The plant's physics with named accessors; it steps through the closed loop."""
+
+    def bind_loop(self, runner):
+        """Step through ``runner`` (a ClosedLoop on this physics' model and data)."""
+        self._runner = runner
+        return self
+
+    @property
+    def runner(self):
+        return self._runner
 
     def step(self, nstep=1):
-        callback = native.act_dyn() if native.available() else None
-        with hydraulic_callback(callback):
-            super().step(nstep)
+        """``nstep`` closed-loop steps with the valve currents last set by the task; a
+        diverging plant raises dm_control's PhysicsError."""
+        runner = self._runner
+        runner.steps = runner.step + nstep
+        if runner.advance(nstep) != loop.RUNNING:
+            raise control.PhysicsError(f"the plant diverged at t = {self.data.time:.4f} s")
+
+    def copy(self, share_model=False):
+        """A physics that continues exactly as this one: data and loop state copied."""
+        twin = super().copy(share_model=share_model)
+        runner = copy.copy(self._runner)
+        runner.model, runner.data = twin.model.ptr, twin.data.ptr
+        runner.state = copy.deepcopy(self._runner.state)
+        runner.rng = copy.deepcopy(self._runner.rng)
+        runner.log = self._runner.log.copy()
+        return twin.bind_loop(runner)
+
+    @property
+    def hips(self):
+        return self._runner.hips
+
+    def hip_angles(self):
+        """True hip angles, rad."""
+        return self.data.qpos[self._runner.cfg.layout.hip_qpos].copy()
 
     def hip_angle(self):
-        """True hip angle, rad."""
-        return self.named.data.qpos["hip"].item()
+        """True angle of the first hip, rad."""
+        return float(self.hip_angles()[0])
 
-    def hip_velocity(self):
-        """True hip velocity, rad/s."""
-        return self.named.data.qvel["hip"].item()
+    def hip_velocities(self):
+        """True hip velocities, rad/s."""
+        return self.data.qvel[self._runner.cfg.layout.hip_qvel].copy()
 
-    def measured_hip_angle(self):
-        """The hip angle as the late sensor reports it, rad."""
-        return self.named.data.sensordata["hip_angle"].item()
+    def load_pressures(self):
+        """True load pressures P_L, Pa."""
+        return self.data.act[self._runner.cfg.layout.pressure_act].copy()
 
-    def measured_hip_velocity(self):
-        """The hip velocity as the late sensor reports it, rad/s."""
-        return self.named.data.sensordata["hip_velocity"].item()
+    def measurements(self):
+        """float64[hips, 3]: the late (angle rad, velocity rad/s, pressure Pa) each hip's
+        controller sees now, noise included, as :func:`exo.loop.measured` gives them."""
+        runner = self._runner
+        noise = runner.noise(1)
+        rows = []
+        for hip in range(self.hips):
+            hip_noise = tuple(noise[0, hip]) if noise.shape[0] else (0.0, 0.0, 0.0)
+            late = loop.measured(self.data.sensordata, runner.cfg.layout, hip, hip_noise)
+            rows.append(late)
+        return np.array(rows)
 
-    def load_pressure(self):
-        """True load pressure P_L, Pa."""
-        valve = self.model.ptr.actuator(models.HIP_ACTUATOR)
-        return self.data.act[valve.actadr[0] + valve.actnum[0] - 1].item()
-
-    def measured_load_pressure(self, displacement):
-        """The load pressure as the late sensor reports it, Pa."""
-        return self.named.data.sensordata["hip_torque"].item() / displacement
+    def references(self):
+        """float64[hips, 2]: each hip's reference angle (rad) and velocity (rad/s) now."""
+        reference, _ = leg_reference(self._runner.cfg.reference, self.data.time)
+        return np.tile(np.array(reference[:2]), (self.hips, 1))
 
 
 class HipTracking(base.Task):
-    """Track the scenario's hip reference with the valve current as the action."""
+    """Track the scenario's hip reference with the valve currents as the action."""
 
-    def __init__(self, the_scenario, model, random=None):
-        self._cfg = simulation.loop_config(the_scenario, model)
+    def __init__(self, the_scenario, random=None):
+        self._scenario = the_scenario
         super().__init__(random=random)
 
-    def reference(self, time):
-        """(angle rad, velocity rad/s) of the hip reference at ``time``."""
-        cfg = self._cfg
-        if cfg.follows_gait:
-            return gait.joint_reference(cfg.gait, gait.HIP, time)[:2]
-        return references.evaluate(cfg.reference, time)[:2]
-
     def initialize_episode(self, physics):
-        """At rest at the reference's first pose, the pressure holding the leg."""
-        simulation.initial_state(physics.model.ptr, physics.data.ptr, self._cfg)
+        """At rest at the reference's first pose, the pressures holding the legs, exactly as
+        ``exo run`` starts; the observation is made at the new time."""
+        physics.runner.reset()
+        loop.physics_step1(physics.model.ptr, physics.data.ptr)
 
     def before_step(self, action, physics):
-        """The valve current from the action; the wearer's knee and ankle follow the gait
-        (and the wearer adds its own hip torque, if the scenario says so)."""
-        cfg = self._cfg
-        time = physics.data.time
-        if cfg.follows_gait:
-            knee = gait.joint_reference(cfg.gait, gait.KNEE, time)
-            ankle = gait.joint_reference(cfg.gait, gait.ANKLE, time)
-            closed_loop.wearer_step(
-                time, physics.data.ctrl, cfg, knee[0], knee[1], ankle[0], ankle[1]
-            )
-        limit = cfg.model.max_valve_current
-        physics.data.ctrl[cfg.valve_actuator] = np.clip(np.asarray(action).item(), -limit, limit)
+        """The action as each hip's valve current, held over the control step."""
+        currents = np.asarray(action, dtype=float).reshape(-1)
+        runner = physics.runner
+        runner.cfg = runner.cfg._replace(controllers=tuple(held_current(c) for c in currents))
+
+    def after_step(self, physics):
+        """Sensors at the new time, for the observation."""
+        loop.physics_step1(physics.model.ptr, physics.data.ptr)
 
     def action_spec(self, physics):
-        limit = self._cfg.model.max_valve_current
+        limit = physics.runner.cfg.layout.valve_limit
         return specs.BoundedArray(
-            shape=(1,),
-            dtype=np.float64,
-            minimum=np.full(1, -limit),
-            maximum=np.full(1, limit),
+            shape=limit.shape, dtype=np.float64, minimum=-limit, maximum=limit,
             name="valve_current",
-        )
+        )  # fmt: skip
 
     def get_observation(self, physics):
         """The late sensors and the reference (angles rad, velocities rad/s, pressure MPa)."""
-        angle, velocity = self.reference(physics.data.time)
-        displacement = self._cfg.plant_displacement
+        late = physics.measurements()
         return collections.OrderedDict(
-            measured_hip_angle=np.array([physics.measured_hip_angle()]),
-            measured_hip_velocity=np.array([physics.measured_hip_velocity()]),
-            measured_pressure=np.array([physics.measured_load_pressure(displacement) / 1e6]),
-            reference=np.array([angle, velocity]),
+            measured_hip_angle=late[:, 0],
+            measured_hip_velocity=late[:, 1],
+            measured_pressure=late[:, 2] / 1e6,
+            reference=physics.references().reshape(-1),
         )
 
     def get_reward(self, physics):
-        """1 within 0.01 rad of the reference, smoothly less beyond."""
-        error = physics.hip_angle() - self.reference(physics.data.time)[0]
-        return rewards.tolerance(
-            error, bounds=(-TRACKING_BOUND, TRACKING_BOUND), margin=TRACKING_MARGIN,
-            sigmoid="gaussian",
-        )  # fmt: skip
+        """1 within 0.01 rad of the reference, smoothly less beyond (mean over the hips)."""
+        error = physics.hip_angles() - physics.references()[:, 0]
+        return float(
+            np.mean(
+                rewards.tolerance(
+                    error,
+                    bounds=(-TRACKING_BOUND, TRACKING_BOUND),
+                    margin=TRACKING_MARGIN,
+                    sigmoid="gaussian",
+                )  # fmt: skip
+            )
+        )
 
 
 def load(name="hip-gait", assignments=(), control_timestep=CONTROL_TIMESTEP, random=None):
-    """The control.Environment of a hip-exo scenario; an episode lasts its duration."""
+    """The control.Environment of a scenario; an episode lasts its duration."""
     the_scenario = scenario.load(name, assignments)
-    if the_scenario.model != "hip-exo":
-        raise scenario.ScenarioError(f"scenario '{name}' is not a hip-exo scenario")
-    model = copy.copy(simulation.plant_model(the_scenario))  # dm_control edits its options
+    hips = len(plant.domain(the_scenario).model_parts(the_scenario).hips)
+    runner = simulation.ClosedLoop(the_scenario, controllers=(held_current(0.0),) * hips)
+    model = copy.copy(runner.model)  # dm_control edits its options
     physics = Physics.from_model(wrapper.MjModel(model))
-    task = HipTracking(the_scenario, model, random=random)
+    runner.model, runner.data = physics.model.ptr, physics.data.ptr
+    physics.bind_loop(runner)
+    task = HipTracking(the_scenario, random=random)
     return control.Environment(
         physics, task, time_limit=the_scenario.duration, control_timestep=control_timestep
     )

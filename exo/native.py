@@ -2,9 +2,11 @@
 
 The cfunc reads mjModel/mjData through their pointer fields; the byte offsets of those
 fields are found at run time, by locating the arrays the Python bindings expose inside the
-structs of a probe model, never hard-coded. The closed loop (:func:`exo.closed_loop.run_steps`)
-is compiled unchanged, with the two half-steps bound to MuJoCo's C functions, and runs
-without the GIL, so threads with their own MjData run in parallel.
+structs of a probe model, never hard-coded. The closed loop (:func:`exo.loop.run_steps`) is
+compiled unchanged, with the two half-steps bound to MuJoCo's C functions and the
+controller step (:func:`controllers.registry.step`) specialised on the type of the
+controller's gains, and runs without the GIL, so threads with their own MjData run in
+parallel.
 
 Compiled code is cached on disk in a folder keyed by the sources, the struct offsets and
 the versions, so an edit or an upgrade never loads stale machine code. Without numba (or
@@ -13,6 +15,7 @@ when it fails) :func:`available` is False and the project runs the Python path.
 
 import ctypes
 import hashlib
+import importlib.resources
 import os
 import pathlib
 import sys
@@ -20,10 +23,7 @@ import sys
 import mujoco
 import numpy as np
 
-_PACKAGE_ROOT = pathlib.Path(__file__).resolve().parent.parent
-_KERNEL_SOURCES = sorted(
-    [*(_PACKAGE_ROOT / "controllers").glob("*.py"), *(_PACKAGE_ROOT / "exo").glob("*.py")]
-)
+_KERNEL_PACKAGES = ("controllers", "exo", "exo.domains")
 _PROBE_XML = """<mujoco><worldbody><body><joint name="j"/><inertial pos="0 0 0" mass="1"
 diaginertia="1 1 1"/></body></worldbody><actuator><general joint="j" dyntype="user"/>
 </actuator></mujoco>"""
@@ -58,8 +58,10 @@ def struct_offsets():
 
 def _cache_key(offsets):
     digest = hashlib.sha256()
-    for path in _KERNEL_SOURCES:
-        digest.update(path.read_bytes())
+    for package in _KERNEL_PACKAGES:
+        sources = importlib.resources.files(package).iterdir()
+        for source in sorted((s for s in sources if s.name.endswith(".py")), key=str):
+            digest.update(source.read_bytes())
     digest.update(repr(sorted(offsets.items())).encode())
     digest.update(f"{mujoco.__version__} {sys.version}".encode())
     return digest.hexdigest()[:16]
@@ -99,7 +101,8 @@ def notify_fallback(stream=sys.stderr):
 if numba is not None:
     import llvmlite.binding
 
-    from exo import actuator, closed_loop
+    from controllers import registry
+    from exo import actuator, loop
 
     _libraries = sorted(pathlib.Path(mujoco.__file__).parent.glob("libmujoco.so*"))
     llvmlite.binding.load_library_permanently(
@@ -159,17 +162,26 @@ if numba is not None:
             act_dot[adr + 1] = rate
         return rate
 
-    @overload(closed_loop.physics_step1)
+    @overload(loop.physics_step1)
     def _physics_step1(model, data):
         def implementation(model, data):
             _mj_step1(model, data)
 
         return implementation
 
-    @overload(closed_loop.physics_step2)
+    @overload(loop.physics_step2)
     def _physics_step2(model, data):
         def implementation(model, data):
             _mj_step2(model, data)
+
+        return implementation
+
+    @overload(registry.step)
+    def _controller_step(gains, state, t, measured, reference, pose):
+        step = registry.STEPS[gains.instance_class]
+
+        def implementation(gains, state, t, measured, reference, pose):
+            return step(gains, state, t, measured, reference, pose)
 
         return implementation
 
@@ -185,7 +197,7 @@ def _compiled():
             act_dyn = numba.cfunc(
                 types.float64(types.voidptr, types.voidptr, types.int32), nogil=True, cache=True
             )(_native_act_dyn)
-            run_steps = numba.njit(nogil=True, cache=True)(closed_loop.run_steps)
+            run_steps = numba.njit(nogil=True, cache=True)(loop.run_steps)
             _COMPILED.append((act_dyn.ctypes, run_steps))
         except Exception as error:  # noqa: BLE001 - fall back to the Python path
             UNAVAILABLE_REASON = f"numba failed to compile the loop ({error})"
@@ -199,5 +211,5 @@ def act_dyn():
 
 
 def run_steps(*args):
-    """The compiled :func:`exo.closed_loop.run_steps`; model and data are passed as addresses."""
+    """The compiled :func:`exo.loop.run_steps`; model and data are passed as addresses."""
     return _compiled()[1](*args)

@@ -1,94 +1,97 @@
-"""Reference trajectories and test signals with analytic derivatives up to the third.
+"""The hip reference of a scenario, and the wearer's knee and ankle that go with it.
 
-Every signal returns (value, first, second, third derivative) at time t (s). The same
-signals drive the hip reference (rad) and the open-loop valve current (V).
-
-- ``step``: a step of ``amplitude`` at ``start`` through a 4th-order critically damped
-  pre-filter of bandwidth w: A*(1 - exp(-x)*(1 + x + x^2/2 + x^3/6)), x = w*(t - start),
-  so the reference and its first three derivatives are continuous; bandwidth 0 gives the
-  raw, unfiltered step of the paper.
-- ``sine``: A*sin(2*pi*f*(t - start)).
-- ``chirp``: a linear sweep from ``frequency`` to ``frequency_end`` over ``sweep_time``.
-- ``constant``: ``offset`` alone.
-All add ``offset``; before ``start`` every signal is at rest at ``offset``.
+A reference is either a test signal (:mod:`controllers.signals`: step, sine, chirp,
+constant) for the hip alone, or a periodic task of the whole leg (:mod:`exo.gait`: the
+normative gait, sit-to-stand), which also gives the knee and ankle the wearer follows and
+the wearer's own hip moment.
 """
 
-import math
-from typing import NamedTuple
+from typing import Literal, NamedTuple
+
+import numpy as np
+from pydantic import Field
 
 from controllers.kernel import kernel
+from controllers.signals import CONSTANT, SIGNAL_KINDS, Signal, SignalSettings, evaluate, signal
+from exo import gait
+from exo.gait import ANKLE, HIP, KNEE, GaitReference, joint_reference
 
-STEP, SINE, CHIRP, CONSTANT = 0, 1, 2, 3
-SIGNAL_KINDS = {"step": STEP, "sine": SINE, "chirp": CHIRP, "constant": CONSTANT}
-PERIODIC_KINDS = ("gait", "sit-to-stand")  # references from exo.gait, not signals
+PERIODIC_KINDS = {"gait": gait.GAIT, "sit-to-stand": gait.SIT_TO_STAND}
+REFERENCE_KINDS = (*SIGNAL_KINDS, *PERIODIC_KINDS)
+IDLE_SIGNAL = Signal(CONSTANT, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)  # a periodic reference's
 
 
-class Signal(NamedTuple):
-    """A test signal; see the module docstring."""
+class ReferenceSettings(SignalSettings):
+    """The hip reference: a test signal, the normative gait or a sit-to-stand-like task."""
 
-    kind: int
-    amplitude: float
-    frequency: float  # Hz
-    frequency_end: float  # Hz (chirp)
-    sweep_time: float  # s (chirp)
-    start: float  # s
-    bandwidth: float  # rad/s (step pre-filter)
-    offset: float
+    kind: Literal[REFERENCE_KINDS] = Field(
+        "step", description="step (pre-filtered), sine, chirp, constant, gait or sit-to-stand"
+    )
+    stride_time: float = Field(
+        1.1, gt=0.3, le=20, description="gait stride time (sit-to-stand: cycle time), s"
+    )
+    amplitude_scale: float = Field(
+        1.0, ge=0, le=2, description="scale of the gait's joint excursions about their means"
+    )
+    pelvic_tilt: float = Field(
+        10.0, ge=-30, le=30, description="pelvic tilt removed from the gait's hip angle, deg"
+    )
+    ramp_time: float | None = Field(
+        None, gt=0, description="ramp-in from rest into the gait, s; default one stride"
+    )
+    sit_angles: list[float] = Field(
+        [80.0, 90.0, 10.0],
+        min_length=3,
+        max_length=3,
+        description="sit-to-stand hip, knee, ankle angles when seated, deg",
+    )
+
+
+class Reference(NamedTuple):
+    """A hip reference: ``gait``'s when ``periodic``, else ``signal``'s."""
+
+    periodic: bool
+    signal: Signal  # rad
+    gait: GaitReference  # hip, knee, ankle (rad) and the wearer's hip moment (N m/kg)
+
+
+def gait_reference(settings, kind):
+    """The GaitReference of resolved ReferenceSettings as a periodic task of ``kind``."""
+    coefficients = gait.coefficients(settings.pelvic_tilt)
+    return GaitReference(
+        kind=kind,
+        coefficients=coefficients,
+        stride_time=settings.stride_time,
+        ramp_time=settings.ramp_time,
+        amplitude_scale=settings.amplitude_scale,
+        sit_angles=np.radians(np.array(settings.sit_angles, dtype=float)),
+        starts=gait.series_starts(coefficients),
+    )
+
+
+def reference(settings):
+    """The Reference of resolved ReferenceSettings."""
+    if settings.kind in PERIODIC_KINDS:
+        return Reference(True, IDLE_SIGNAL, gait_reference(settings, PERIODIC_KINDS[settings.kind]))
+    # a signal: the gait is there for its type only, never evaluated
+    return Reference(False, signal(settings), gait_reference(settings, gait.GAIT))
 
 
 @kernel
-def smooth_step(amplitude, bandwidth, tau):
-    """Filtered step and three derivatives, ``tau`` s after the step; bandwidth 0 is the
-    raw step (its derivatives taken as zero)."""
-    if bandwidth <= 0.0:
-        return (amplitude if tau >= 0.0 else 0.0), 0.0, 0.0, 0.0
-    if tau <= 0.0:
-        return 0.0, 0.0, 0.0, 0.0
-    x = bandwidth * tau
-    decay = math.exp(-x)
-    x2 = x * x
-    x3 = x2 * x
-    value = amplitude * (1.0 - decay * (1.0 + x + 0.5 * x2 + x3 / 6.0))
-    first = amplitude * bandwidth * decay * x3 / 6.0
-    second = amplitude * bandwidth * bandwidth * decay * (0.5 * x2 - x3 / 6.0)
-    third = amplitude * bandwidth * bandwidth * bandwidth * decay * (x - x2 + x3 / 6.0)
-    return value, first, second, third
+def leg_reference(reference, t):
+    """(hip reference and three derivatives), (knee, knee', knee'', ankle, ankle', ankle'')
+    at t (s): angles in rad. A signal leaves the knee and ankle at rest."""
+    if not reference.periodic:
+        return evaluate(reference.signal, t), (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    knee, knee1, knee2, _ = joint_reference(reference.gait, KNEE, t)
+    ankle, ankle1, ankle2, _ = joint_reference(reference.gait, ANKLE, t)
+    return joint_reference(reference.gait, HIP, t), (knee, knee1, knee2, ankle, ankle1, ankle2)
 
 
-@kernel
-def sinusoid(amplitude, phase, rate, rate1):
-    """A*sin(phase(t)) and three derivatives, for phase rate ``rate`` (rad/s) and its
-    derivative ``rate1`` (rad/s^2, constant)."""
-    s = math.sin(phase)
-    c = math.cos(phase)
-    value = amplitude * s
-    first = amplitude * c * rate
-    second = amplitude * (c * rate1 - s * rate * rate)
-    third = amplitude * (-c * rate * rate * rate - 3.0 * s * rate * rate1)
-    return value, first, second, third
-
-
-@kernel
-def evaluate(signal, t):
-    """(value, first, second, third derivative) of ``signal`` at t (s)."""
-    tau = t - signal.start
-    value, first, second, third = 0.0, 0.0, 0.0, 0.0
-    if signal.kind == STEP:
-        value, first, second, third = smooth_step(signal.amplitude, signal.bandwidth, tau)
-    elif tau > 0.0 and signal.kind == SINE:
-        omega = 2.0 * math.pi * signal.frequency
-        value, first, second, third = sinusoid(signal.amplitude, omega * tau, omega, 0.0)
-    elif tau > 0.0 and signal.kind == CHIRP:
-        sweep = 2.0 * math.pi * (signal.frequency_end - signal.frequency) / signal.sweep_time
-        omega0 = 2.0 * math.pi * signal.frequency
-        if tau <= signal.sweep_time:
-            phase = omega0 * tau + 0.5 * sweep * tau * tau
-            value, first, second, third = sinusoid(
-                signal.amplitude, phase, omega0 + sweep * tau, sweep
-            )
-        else:
-            omega1 = 2.0 * math.pi * signal.frequency_end
-            phase = omega0 * signal.sweep_time + 0.5 * sweep * signal.sweep_time * signal.sweep_time
-            phase += omega1 * (tau - signal.sweep_time)
-            value, first, second, third = sinusoid(signal.amplitude, phase, omega1, 0.0)
-    return value + signal.offset, first, second, third
+def initial_pose(reference):
+    """(hip, knee, ankle) at t = 0, rad: the periodic task's first pose, or standing (a
+    signal, a step at t = 0 included, starts from rest at zero)."""
+    if not reference.periodic:
+        return 0.0, 0.0, 0.0
+    (hip, _, _, _), (knee, _, _, ankle, _, _) = leg_reference(reference, 0.0)
+    return hip, knee, ankle

@@ -1,25 +1,40 @@
 """Scenarios: what to simulate, as a TOML file validated against a typed schema.
 
-A scenario names the model, the plant, the sensors, the reference and the controller. Keys
-that are left out take the defaults below; ``resolve`` fills the ones that depend on
-others (the controller's nominal model defaults to the plant, the observer's delays to
-the sensor's). ``exo show SCENARIO`` prints the fully resolved scenario.
+A scenario names the domain (``model``), the plant, the sensors, the reference and the
+controller. Keys that are left out take the defaults below; keys that default from others
+(the controller's nominal model from the plant, the observer's delays and gain from the
+sensor's delay, the scoring start from the reference) are *derived* when the scenario is
+loaded. A saved scenario (``to_toml``) leaves the derived keys out, so that loading it with
+an override derives them again from the overridden keys; ``exo show SCENARIO`` prints the
+scenario with its derived values as comments.
 
 Errors are :class:`ScenarioError` with one line that names the key and the allowed range.
 """
 
 import copy
+import importlib.resources
+import json
 import pathlib
 import tomllib
 from typing import Annotated, Literal
 
 import tomli_w
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    PrivateAttr,
+    ValidationError,
+    create_model,
+    model_validator,
+)  # fmt: skip
 
-from controllers.observer import default_gain
+from controllers import registry
+from exo.domains import DOMAINS
 from exo.hydraulics import HydraulicParameters
+from exo.references import ReferenceSettings
 
-BUILTIN_DIR = pathlib.Path(__file__).resolve().parent / "scenarios"
+BUILTIN_DIR = importlib.resources.files("exo") / "scenarios"
 
 
 class ScenarioError(ValueError):
@@ -28,49 +43,6 @@ class ScenarioError(ValueError):
 
 class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True)
-
-
-class SignalSettings(_Section):
-    """A test signal: a hip reference (rad) or an open-loop valve current (V)."""
-
-    kind: Literal["step", "sine", "chirp", "constant"] = Field(
-        "step", description="signal shape: step (pre-filtered), sine, chirp or constant"
-    )
-    amplitude: float = Field(0.5, description="amplitude, rad (reference) or V (valve current)")
-    frequency: float = Field(1.0, ge=0, le=1000, description="sine frequency, chirp start, Hz")
-    frequency_end: float = Field(5.0, ge=0, le=1000, description="chirp end frequency, Hz")
-    sweep_time: float = Field(0.0, ge=0, description="chirp sweep duration, s; 0 = the run")
-    start: float = Field(0.0, ge=0, description="time the signal starts, s")
-    bandwidth: float = Field(
-        60.0, ge=0, le=1e4, description="step pre-filter bandwidth, rad/s; 0 = a raw step"
-    )
-    offset: float = Field(0.0, description="constant added, rad or V")
-
-
-class ReferenceSettings(SignalSettings):
-    """The hip reference: a test signal, the normative gait or a sit-to-stand-like task."""
-
-    kind: Literal["step", "sine", "chirp", "constant", "gait", "sit-to-stand"] = Field(
-        "step", description="step (pre-filtered), sine, chirp, constant, gait or sit-to-stand"
-    )
-    stride_time: float = Field(
-        1.1, gt=0.3, le=20, description="gait stride time (sit-to-stand: cycle time), s"
-    )
-    amplitude_scale: float = Field(
-        1.0, ge=0, le=2, description="scale of the gait's joint excursions about their means"
-    )
-    pelvic_tilt: float = Field(
-        10.0, ge=-30, le=30, description="pelvic tilt removed from the gait's hip angle, deg"
-    )
-    ramp_time: float | None = Field(
-        None, gt=0, description="ramp-in from rest into the gait, s; default one stride"
-    )
-    sit_angles: list[float] = Field(
-        [80.0, 90.0, 10.0],
-        min_length=3,
-        max_length=3,
-        description="sit-to-stand hip, knee, ankle angles when seated, deg",
-    )
 
 
 class NoiseSettings(_Section):
@@ -89,56 +61,6 @@ class SensorSettings(_Section):
         "linear", description="interpolation of the delay buffer"
     )
     noise: NoiseSettings = NoiseSettings()
-
-
-class SmcSettings(_Section):
-    """Sliding-mode gains; lambda1 = wc^2, lambda2 = 2*wc put a double pole at -wc."""
-
-    lambda1: float = Field(1600.0, ge=0, description="surface position gain, 1/s^2")
-    lambda2: float = Field(80.0, ge=0, description="surface velocity gain, 1/s")
-    reaching_gain: float = Field(150.0, ge=0, description="linear reaching gain ks, 1/s")
-    switching_gain: float = Field(200.0, ge=0, description="switching gain K, rad/s^3")
-    boundary_layer: float = Field(2.0, ge=0, description="boundary layer Phi, rad/s^2")
-    switching: Literal["saturation", "sign"] = Field(
-        "saturation", description="switching function sat(S/Phi) or sgn(S)"
-    )
-    pressure_drop_floor: float = Field(
-        1e-6,
-        gt=0,
-        le=1,
-        description="least valve pressure drop the current is computed for, x supply pressure "
-        "(u = u0/sqrt(max(floor, Ps - sgn(u0) P_L))); about 0.02 calms the valve at the limit",
-    )
-
-
-class ObserverSettings(_Section):
-    """Delayed-output observer; gains and delays default from the sensor delay."""
-
-    gain: list[float] = Field(
-        [], max_length=3,
-        description="[L1 1/s, L2 1/s^2, L3 Pa/(rad s)]; [] = [gain_delay_product/D, 0, 0]",
-    )  # fmt: skip
-    delays: list[Annotated[float, Field(ge=0, le=10)]] = Field(
-        [], max_length=2,
-        description="[D1, D2] the estimate is compared at, s; [] = delay_ratio x sensor delay",
-    )  # fmt: skip
-    gain_delay_product: float = Field(
-        0.37, gt=0, lt=1.5708, description="L1*D when gain = [] (stable below pi/2; 1/e is best)"
-    )
-    delay_ratio: float = Field(
-        1.0, ge=0, le=3, description="the delay the observer assumes, x the sensor delay"
-    )
-
-
-class PidSettings(_Section):
-    """PID baseline on the delayed angle, with velocity feedforward."""
-
-    kp: float = Field(5.0, ge=0, description="proportional gain, V/rad")
-    ki: float = Field(0.0, ge=0, description="integral gain, V/(rad s)")
-    kd: float = Field(0.0, ge=0, description="derivative gain, V s/rad")
-    velocity_feedforward: float = Field(
-        0.156, ge=0, description="reference velocity feedforward, V s/rad"
-    )
 
 
 class SubjectSettings(_Section):
@@ -202,26 +124,33 @@ class NominalSettings(_Section):
     hydraulics: NominalHydraulics = NominalHydraulics()
 
 
-class ControllerSettings(_Section):
-    """Which controller computes the valve current, and its settings."""
-
-    kind: Literal["observer-smc", "smc", "pid", "open-loop"] = Field(
-        "observer-smc",
-        description="observer-smc (SMC on the observer's states), smc (on the late "
-        "measurements), pid, open-loop (a valve current signal)",
-    )
-    smc: SmcSettings = SmcSettings()
-    observer: ObserverSettings = ObserverSettings()
-    pid: PidSettings = PidSettings()
-    current: SignalSettings = Field(
-        SignalSettings(kind="sine", amplitude=0.5, frequency=2.0),
-        description="open-loop valve current signal, V",
-    )
-    load_model: Literal["leg", "none"] = Field(
-        "leg",
-        description="leg: the nominal leg's inertia and gravity; none: the paper's fixed J",
-    )
-    nominal: NominalSettings = NominalSettings()
+ControllerSettings = create_model(
+    "ControllerSettings",
+    __base__=_Section,
+    __doc__="Which controller computes the valve current, and its settings.",
+    kind=(
+        Literal[tuple(registry.CONTROLLERS)],
+        Field(
+            "observer-smc",
+            description="; ".join(
+                f"{name}: {controller.description}"
+                for name, controller in registry.CONTROLLERS.items()
+            ),
+        ),
+    ),
+    load_model=(
+        Literal["leg", "none"],
+        Field(
+            "leg",
+            description="leg: the nominal leg's inertia and gravity; none: the paper's fixed J",
+        ),
+    ),
+    nominal=(NominalSettings, NominalSettings()),
+    **{
+        name: (type(default), Field(default, description=type(default).__doc__))
+        for name, default in registry.sections().items()
+    },
+)
 
 
 class PlantSettings(_Section):
@@ -259,8 +188,9 @@ class Scenario(_Section):
     """A complete scenario; see the module docstring."""
 
     description: str = Field("", description="one line saying what the scenario shows")
-    model: Literal["paper-bench", "hip-exo"] = Field(
-        "paper-bench", description="paper-bench (fixed J, no gravity) or hip-exo (the leg)"
+    model: Literal[tuple(DOMAINS)] = Field(
+        "paper-bench",
+        description="; ".join(f"{name}: {domain.DESCRIPTION}" for name, domain in DOMAINS.items()),
     )
     duration: float = Field(5.0, gt=0, le=3600, description="simulated time, s")
     timestep: float = Field(1e-4, gt=0, le=1e-3, description="physics and control step, s")
@@ -276,46 +206,54 @@ class Scenario(_Section):
     reference: ReferenceSettings = ReferenceSettings()
     controller: ControllerSettings = ControllerSettings()
     metrics: MetricsSettings = MetricsSettings()
+    _derived: dict = PrivateAttr(default_factory=dict)
 
     @model_validator(mode="after")
     def _resolve(self):
-        """Fill the settings that default from others, so the scenario is explicit."""
+        """Derive the keys that default from others; :attr:`derived` lists them."""
+        derived = self._derived
+
+        def fill(section, path, name, value):
+            setattr(section, name, value)
+            derived[f"{path}.{name}"] = value
+
         nominal = self.controller.nominal
-        if nominal.inertia is None:
-            nominal.inertia = self.plant.inertia
-        if nominal.leg_mass_scale is None:
-            nominal.leg_mass_scale = self.plant.leg_mass_scale
-        for section, plant in (
-            (nominal.hydraulics, self.plant.hydraulics),
-            (nominal.exo, self.plant.exo),
-        ):
+        for name in ("inertia", "leg_mass_scale"):
+            if getattr(nominal, name) is None:
+                fill(nominal, "controller.nominal", name, getattr(self.plant, name))
+        for part in ("hydraulics", "exo"):
+            believed, plant = getattr(nominal, part), getattr(self.plant, part)
             for name, value in plant.model_dump().items():
-                if getattr(section, name) is None:
-                    setattr(section, name, value)
+                if getattr(believed, name) is None:
+                    fill(believed, f"controller.nominal.{part}", name, value)
         reference = self.reference
         if reference.ramp_time is None:
-            reference.ramp_time = reference.stride_time
+            fill(reference, "reference", "ramp_time", reference.stride_time)
         if self.metrics.start is None:  # the strides after the first, or after 1 s
             if reference.kind == "gait":
-                self.metrics.start = max(reference.ramp_time, reference.stride_time)
+                start = max(reference.ramp_time, reference.stride_time)
             elif reference.kind == "sit-to-stand":
-                self.metrics.start = reference.stride_time
+                start = reference.stride_time
             else:
-                self.metrics.start = 1.0
-        observer = self.controller.observer
-        if not observer.delays:
-            observer.delays = [observer.delay_ratio * self.sensor.delay] * 2
-        elif len(observer.delays) == 1:
-            observer.delays = observer.delays * 2
-        if not observer.gain:
-            delay = 0.5 * sum(observer.delays)
-            observer.gain = [default_gain(delay, observer.gain_delay_product), 0.0, 0.0]
-        elif len(observer.gain) != 3:
-            raise ValueError("controller.observer.gain needs 3 values [L1, L2, L3]")
-        for signal in (self.reference, self.controller.current):
+                start = 1.0
+            fill(self.metrics, "metrics", "start", start)
+        for name in registry.sections():
+            section = getattr(self.controller, name)
+            if hasattr(section, "derive"):
+                for key in section.derive(self.sensor.delay):
+                    derived[f"controller.{name}.{key}"] = getattr(section, key)
+        for path, signal in (
+            ("reference", reference),
+            ("controller.current", self.controller.current),
+        ):
             if signal.sweep_time == 0:
-                signal.sweep_time = self.duration
+                fill(signal, path, "sweep_time", self.duration)
         return self
+
+    @property
+    def derived(self):
+        """{dotted key: value} of the keys derived from others when loading."""
+        return dict(self._derived)
 
     def nominal_hydraulics(self):
         """The hydraulics the controller believes in."""
@@ -416,6 +354,42 @@ def load(name_or_path, assignments=()):
     return validate(apply_assignments(load_raw(name_or_path), assignments))
 
 
-def to_toml(scenario):
-    """The fully resolved scenario as TOML text."""
-    return tomli_w.dumps(scenario.model_dump(mode="json", exclude_none=True))
+def _without(tree, dotted):
+    """``tree`` with the dotted key removed, and sections left empty by it."""
+    head, _, rest = dotted.partition(".")
+    if head not in tree:
+        return
+    if rest:
+        _without(tree[head], rest)
+        if not tree[head]:
+            del tree[head]
+    else:
+        del tree[head]
+
+
+def to_toml(scenario, comments=False):
+    """The scenario as TOML text: every key explicit but the derived ones, which loading
+    derives again; with ``comments``, their values follow as comment lines."""
+    tree = scenario.model_dump(mode="json", exclude_none=True)
+    for key in scenario.derived:
+        _without(tree, key)
+    text = tomli_w.dumps(tree)
+    if comments and scenario.derived:
+        text += "\n# Derived from the keys above when the scenario is loaded:\n"
+        text += "".join(f"#   {line}\n" for line in _derived_lines(scenario))
+    return text
+
+
+def _derived_lines(scenario):
+    """'key = value' of each derived key; a believed section copied whole from the plant's
+    is one line."""
+    derived = scenario.derived
+    lines, copied = [], set()
+    for part in ("hydraulics", "exo"):
+        names = getattr(scenario.plant, part).model_fields
+        keys = [f"controller.nominal.{part}.{name}" for name in names]
+        if all(key in derived for key in keys):
+            lines.append(f"controller.nominal.{part}.* = plant.{part}.*")
+            copied.update(keys)
+    lines += [f"{key} = {json.dumps(value)}" for key, value in derived.items() if key not in copied]
+    return lines

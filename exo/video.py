@@ -2,9 +2,10 @@
 
 Rendering is decoupled from the physics: a frame is drawn at every t = k/fps from the
 trace, interpolated, so frame times follow simulation time exactly and only the frames
-needed are rendered. A translucent ghost leg posed at the reference (hip, and on the leg
-the knee and ankle) is drawn over the real one, so the tracking error shows at a glance;
-an optional text overlay gives time, delay, error and pressure.
+needed are rendered. A translucent ghost posed at the reference (the joints the domain's
+``POSED_JOINTS`` names) is drawn over the real model, so the tracking error shows at a
+glance; an optional text overlay gives time, delay, error and pressure. The MP4's index is
+written at the front (``+faststart``), so players and browsers can stream it.
 
 The OpenGL backend is MuJoCo's ``MUJOCO_GL``: ``egl`` by default (see :mod:`exo`), and
 when an EGL context cannot be made, the render is retried in a fresh process with osmesa.
@@ -19,7 +20,7 @@ import sys
 import mujoco
 import numpy as np
 
-from exo import files, simulation
+from exo import files, plant
 
 GHOST_RGBA = (0.3, 0.9, 1.0, 0.22)
 GHOST_INFLATION = 1.04  # the ghost's geoms a little larger, so they never z-fight the leg
@@ -35,16 +36,17 @@ def frame_times(duration, fps):
     return np.arange(max(count, 1)) / fps
 
 
-def poses(trace, columns, times):
-    """(real, ghost) joint angles per frame: hip, knee, ankle interpolated from the trace."""
+def poses(trace, columns, times, posed_joints):
+    """(real, ghost) angles of the posed joints per frame, interpolated from the trace;
+    ``posed_joints`` maps a joint to its (trace column, reference column)."""
     t = trace[:, columns.index("t")]
 
     def column(name):
         values = trace[:, columns.index(name)]
         return np.interp(times, t, np.nan_to_num(values))
 
-    real = np.stack([column("theta"), column("knee"), column("ankle")], axis=1)
-    ghost = np.stack([column("theta_ref"), column("knee_ref"), column("ankle_ref")], axis=1)
+    real = np.stack([column(actual) for actual, _ in posed_joints.values()], axis=1)
+    ghost = np.stack([column(reference) for _, reference in posed_joints.values()], axis=1)
     return real, ghost
 
 
@@ -65,40 +67,31 @@ def _overlay(image, lines):
 
 
 class _Poser:
-    """Puts the model's hip, knee and ankle at given angles and places bodies, cameras and
-    lights."""
+    """Puts the model's posed joints at given angles and places bodies, cameras and lights."""
 
-    def __init__(self, model):
+    def __init__(self, model, joints):
         self.model = model
         self.data = mujoco.MjData(model)
-        joints = [name for name in ("hip", "knee", "ankle") if _has_joint(model, name)]
         self.qpos = [model.joint(name).qposadr[0] for name in joints]
 
     def pose(self, angles):
-        for adr, angle in zip(self.qpos, angles, strict=False):
+        for adr, angle in zip(self.qpos, angles, strict=True):
             self.data.qpos[adr] = angle
         mujoco.mj_kinematics(self.model, self.data)
         mujoco.mj_camlight(self.model, self.data)  # cameras and lights follow the bodies
         return self.data
 
 
-def _has_joint(model, name):
-    try:
-        model.joint(name)
-    except KeyError:
-        return False
-    return True
-
-
 def render_frames(scenario, trace, columns, width, height, fps, camera="side", overlay=True):
     """Yield the RGB frames (height x width x 3 uint8) of a rollout."""
-    model = copy.copy(simulation.plant_model(scenario))  # the cached one is shared
+    model = copy.copy(plant.plant_model(scenario))  # the cached one is shared
     model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
     model.vis.global_.offheight = max(model.vis.global_.offheight, height)
     duration = float(trace[-1, columns.index("t")]) + 1.0 / scenario.log_rate
     times = frame_times(min(duration, scenario.duration), fps)
-    real_poses, ghost_poses = poses(trace, columns, times)
-    real, ghost = _Poser(model), _Poser(model)
+    posed_joints = plant.domain(scenario).POSED_JOINTS
+    real_poses, ghost_poses = poses(trace, columns, times, posed_joints)
+    real, ghost = _Poser(model, posed_joints), _Poser(model, posed_joints)
     option = mujoco.MjvOption()
     perturb = mujoco.MjvPerturb()
     t_column = trace[:, columns.index("t")]
@@ -142,7 +135,7 @@ def write_video(path, frames, fps):
     with files.atomic_path(path) as temporary:
         writer = imageio.get_writer(
             temporary, format="FFMPEG", fps=fps, codec="libx264", quality=7, macro_block_size=2,
-            ffmpeg_log_level="error",
+            ffmpeg_log_level="error", output_params=["-movflags", "+faststart"],
         )  # fmt: skip
         try:
             for frame in frames:

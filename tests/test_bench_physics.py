@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from exo import scenario, simulation
+from exo import plant, scenario, simulation
 from exo.actuator import hydraulic_callback
 
 AMPLITUDE_V = 0.5
@@ -79,7 +79,7 @@ def test_open_loop_sine_matches_the_servo_ode(spool_time_constant):
 
 def test_linearised_bench_has_its_hydraulic_mode_at_86_hz():
     the_scenario = open_loop()
-    model = simulation.plant_model(the_scenario)
+    model = plant.plant_model(the_scenario)
     data = mujoco.MjData(model)
     nx = 2 * model.nv + model.na
     a = np.zeros((nx, nx))

@@ -10,6 +10,7 @@ import pytest
 
 from controllers.load import LEG, LoadModel, hip_load
 from exo import anthropometry, leg, scenario
+from exo.domains import hip_exo
 
 SUBJECTS = [
     ("winter", 1.60, 55.0, {"thigh": "thigh", "shank": "shank(leg)", "foot": "foot"}),
@@ -34,7 +35,7 @@ def build(table, height, mass, *assignments):
             *assignments,
         ],
     )
-    return the_scenario, leg.plant_spec(the_scenario).compile()
+    return the_scenario, hip_exo.spec(the_scenario).compile()
 
 
 @pytest.mark.parametrize(("table", "height", "mass", "rows"), SUBJECTS)

@@ -18,7 +18,7 @@ def test_delay_buffers_are_sized_from_the_delay():
     loop = simulation.ClosedLoop(scenario.load("hip-gait", ["sensor.delay=1.5", "duration=0.01"]))
     samples = loop.model.sensor_history[:, 0]
     assert list(samples) == [15002, 15002, 15002]  # 1.5 s at 10 kHz, and two to spare
-    assert loop.state.history.size == 15002
+    assert loop.state.controllers[0].history.size == 15002
     short = simulation.ClosedLoop(scenario.load("hip-gait", ["sensor.delay=0.2", "duration=0.01"]))
     assert list(short.model.sensor_history[:, 0]) == [2002, 2002, 2002]
     none = simulation.ClosedLoop(scenario.load("hip-gait", ["sensor.delay=0", "duration=0.01"]))

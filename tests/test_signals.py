@@ -1,9 +1,9 @@
-"""Reference signals: analytic derivatives against finite differences."""
+"""Test signals: analytic derivatives against finite differences."""
 
 import numpy as np
 import pytest
 
-from exo.references import CHIRP, CONSTANT, SINE, STEP, Signal, evaluate
+from controllers.signals import CHIRP, CONSTANT, SINE, STEP, Signal, evaluate
 
 SIGNALS = {
     "step": Signal(STEP, 0.5, 0.0, 0.0, 1.0, 0.2, 40.0, 0.1),

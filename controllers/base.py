@@ -1,0 +1,53 @@
+"""What every controller is: its settings, how its gains and state are made, and its step.
+
+A controller's step is a ``@kernel`` with one signature for all of them::
+
+    step(gains, state, t, measured, reference, pose) -> (valve_current V, theta_hat rad,
+                                                         load_torque N m)
+
+``measured`` is the late (and noisy) (angle rad, velocity rad/s, load pressure Pa) the
+sensors report; ``reference`` the hip reference and its first three derivatives (rad,
+rad/s, rad/s^2, rad/s^3); ``pose`` the wearer's knee and ankle references with two
+derivatives each (rad, rad/s, rad/s^2), which the leg's load model needs. ``theta_hat`` is
+the angle the controller acts on and ``load_torque`` its model of the leg's load, both
+for the log. ``gains`` is a NamedTuple of the controller's own type (the compiled loop is
+specialised on it), ``state`` a NamedTuple of preallocated arrays.
+"""
+
+import dataclasses
+from collections.abc import Callable
+from typing import NamedTuple
+
+from controllers.load import LoadModel
+from controllers.servo_model import ServoModel
+
+
+class Nominal(NamedTuple):
+    """What a controller's gains are computed from: its beliefs and the loop's timing."""
+
+    servo: ServoModel  # the servo it believes in
+    load: LoadModel  # the leg (or fixed inertia) it believes in
+    timestep: float  # s, the control period
+    delay: float  # s, the transport delay of the measurements
+
+
+@dataclasses.dataclass(frozen=True)
+class Controller:
+    """A controller kind, as listed in :mod:`controllers.registry`."""
+
+    name: str  # the kind in scenarios (``controller.kind``)
+    description: str  # one line
+    sections: dict  # {name: default}: the ``controller.NAME`` settings sections it reads
+    gains: Callable  # (ControllerSettings, Nominal) -> gains NamedTuple
+    new_state: Callable  # (gains, angle rad, pressure Pa) -> state NamedTuple, at rest
+    step: Callable  # the @kernel step; see the module docstring
+    gains_type: type  # the NamedTuple type ``gains`` returns
+
+
+class Stateless(NamedTuple):
+    """The state of a controller that keeps none."""
+
+
+def no_state(gains, angle, pressure):
+    """The new_state of a controller that keeps none."""
+    return Stateless()

@@ -1,0 +1,81 @@
+"""The paper's proposal: the sliding-mode controller on the delayed-output observer's states.
+
+Each step the SMC (:mod:`controllers.smc`) computes the valve current from the observer's
+estimate of (angle, velocity, load pressure) and the load model's inertia and load at that
+estimate; the observer (:mod:`controllers.observer`) then advances its estimate with that
+current and the late angle measurement.
+"""
+
+from typing import NamedTuple
+
+from controllers import observer
+from controllers.base import Controller
+from controllers.kernel import kernel
+from controllers.load import LoadModel, hip_load
+from controllers.observer import ObserverGains, ObserverSettings, observer_step
+from controllers.servo_model import ServoModel
+from controllers.smc import SlidingModeGains, SmcSettings, sliding_mode_current, sliding_mode_gains
+
+
+class ObserverSmcGains(NamedTuple):
+    """The believed servo and load, the surface and the observer."""
+
+    servo: ServoModel
+    load: LoadModel
+    sliding_mode: SlidingModeGains
+    observer: ObserverGains
+
+
+class ObserverState(NamedTuple):
+    """The observer's estimate (angle rad, velocity rad/s, pressure Pa), the ring of past
+    angle estimates and its cursor."""
+
+    estimate: object  # float64[3]
+    history: object  # float64[n]
+    cursor: object  # int64[1]
+
+
+def gains(settings, nominal):
+    """ObserverSmcGains from the controller settings and the Nominal model."""
+    return ObserverSmcGains(
+        servo=nominal.servo,
+        load=nominal.load,
+        sliding_mode=sliding_mode_gains(settings.smc, nominal.servo),
+        observer=observer.observer_gains(settings.observer, nominal.timestep),
+    )
+
+
+def new_state(gains, angle, pressure):
+    """At rest at ``angle`` (rad) and ``pressure`` (Pa), with a full history."""
+    return ObserverState(*observer.new_state(gains.observer, angle=angle, pressure=pressure))
+
+
+@kernel
+def step(gains, state, t, measured, reference, pose):
+    """The SMC on the estimate, then the observer advanced with its current."""
+    estimate = state.estimate
+    knee, knee1, knee2, ankle, ankle1, ankle2 = pose
+    inertia, load_torque, load_rate = hip_load(
+        gains.load, estimate[0], estimate[1], knee, knee1, knee2, ankle, ankle1, ankle2
+    )
+    theta_hat = estimate[0]
+    current = sliding_mode_current(
+        estimate[0], estimate[1], estimate[2], reference[0], reference[1], reference[2],
+        reference[3], inertia, load_torque, load_rate, gains.servo, gains.sliding_mode,
+    )  # fmt: skip
+    observer_step(
+        estimate, state.history, state.cursor, measured[0], current, inertia, load_torque,
+        gains.servo, gains.observer,
+    )  # fmt: skip
+    return current, theta_hat, load_torque
+
+
+CONTROLLER = Controller(
+    name="observer-smc",
+    description="the SMC on the delay-compensating observer's states (the paper's proposal)",
+    sections={"smc": SmcSettings(), "observer": ObserverSettings()},
+    gains=gains,
+    new_state=new_state,
+    step=step,
+    gains_type=ObserverSmcGains,
+)

@@ -1,0 +1,61 @@
+"""Compiled models of a scenario's plant and of what its controller believes, cached.
+
+A compiled plant depends on every setting but the controller's, the reference's, the
+scoring's and the run's own (duration, log rate, seed, backend, description): the cache
+key is all the others, so a new plant section can never reuse a stale model. The
+controller's nominal load is keyed the same way, with the controller's beliefs added.
+"""
+
+import functools
+import json
+
+from controllers.base import Nominal
+from exo.domains import DOMAINS
+from exo.scenario import Scenario
+
+CONTROL_SIDE = {"description", "duration", "log_rate", "seed", "backend", "reference",
+                "controller", "metrics"}  # fmt: skip
+
+
+def domain(scenario):
+    """The domain module of a scenario."""
+    return DOMAINS[scenario.model]
+
+
+def _physics(scenario):
+    return scenario.model_dump(mode="json", exclude=CONTROL_SIDE)
+
+
+@functools.lru_cache(maxsize=32)
+def _compiled_plant(key):
+    scenario = Scenario.model_validate_json(key)
+    return domain(scenario).spec(scenario).compile()
+
+
+def plant_model(scenario):
+    """The compiled MjModel of the scenario's plant, its sensors delayed.
+
+    Compiled models are cached and shared (MuJoCo only reads them while stepping): a batch
+    of rollouts on one plant compiles it once. Do not modify the returned model; copy it.
+    """
+    return _compiled_plant(json.dumps(_physics(scenario), sort_keys=True))
+
+
+@functools.lru_cache(maxsize=32)
+def _nominal_loads(key):
+    scenario = Scenario.model_validate_json(key)
+    return domain(scenario).nominal_loads(scenario)
+
+
+def nominal(scenario):
+    """The Nominal model of each hip's controller: believed servo and load, timing."""
+    tree = _physics(scenario)
+    tree["controller"] = scenario.controller.model_dump(
+        mode="json", include={"nominal", "load_model"}
+    )
+    loads = _nominal_loads(json.dumps(tree, sort_keys=True))
+    servo = scenario.nominal_hydraulics().servo_model()
+    return tuple(
+        Nominal(servo=servo, load=load, timestep=scenario.timestep, delay=scenario.sensor.delay)
+        for load in loads
+    )
