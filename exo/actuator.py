@@ -87,12 +87,14 @@ def python_act_dyn(m, d, i):
 
 
 class _Callback:
-    """The process-wide act_dyn slot, shared by nested and concurrent users."""
+    """The process-wide act_dyn slot, shared by nested and concurrent users; whatever was
+    installed before the first user comes back after the last."""
 
     def __init__(self):
         self.lock = threading.Lock()
         self.users = 0
         self.function = None
+        self.previous = None
 
     @contextlib.contextmanager
     def installed(self, function):
@@ -102,6 +104,7 @@ class _Callback:
                     "another hydraulic act_dyn callback (Python or native) is in use"
                 )
             if not self.users:
+                self.previous = mujoco.get_mjcb_act_dyn()
                 mujoco.set_mjcb_act_dyn(function)
                 self.function = function
             self.users += 1
@@ -111,8 +114,8 @@ class _Callback:
             with self.lock:
                 self.users -= 1
                 if not self.users:
-                    mujoco.set_mjcb_act_dyn(None)
-                    self.function = None
+                    mujoco.set_mjcb_act_dyn(self.previous)
+                    self.function = self.previous = None
 
 
 _CALLBACK = _Callback()

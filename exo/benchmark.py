@@ -73,7 +73,7 @@ def rollout_wall_time(duration=10.0):
     with tempfile.TemporaryDirectory() as folder:
         start = time.perf_counter()
         subprocess.run(
-            [sys.executable, "-m", "exo.cli", "run", "hip-gait", "--set", f"duration={duration}",
+            [sys.executable, "-m", "exo", "run", "hip-gait", "--set", f"duration={duration}",
              "--out", f"{folder}/run"],
             check=True, capture_output=True,
         )  # fmt: skip

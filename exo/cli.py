@@ -188,9 +188,29 @@ def command_tune(args):
 
 
 def command_show(args):
-    """Print the fully resolved scenario as TOML."""
-    print(scenario.to_toml(scenario.load(args.scenario, args.assignments)), end="")
+    """Print the scenario as TOML, its derived keys as comments; optionally write its
+    resolved plant model."""
+    the_scenario = scenario.load(args.scenario, args.assignments)
+    if args.model:
+        _write_model(the_scenario, pathlib.Path(args.model))
+    print(scenario.to_toml(the_scenario, comments=True), end="")
     return 0
+
+
+def _write_model(the_scenario, path):
+    """The scenario's plant as MJCF (.xml, for reading and viewing) or as MuJoCo's exact
+    binary (.mjb)."""
+    import mujoco
+
+    from exo import plant
+
+    if path.suffix not in (".xml", ".mjb"):
+        raise scenario.ScenarioError(f"--model '{path}': the file must end in .xml or .mjb")
+    if path.suffix == ".xml":
+        files.write_text(path, plant.domain(the_scenario).spec(the_scenario).to_xml())
+    else:
+        with files.atomic_path(path) as temporary:
+            mujoco.mj_saveModel(plant.plant_model(the_scenario), str(temporary), None)
 
 
 def command_scenarios(args):
@@ -198,6 +218,15 @@ def command_scenarios(args):
     for name in scenario.builtin_names():
         print(f"{name:18s} {scenario.load(name).description}")
     return 0
+
+
+def _version():
+    import importlib.metadata
+
+    try:
+        return importlib.metadata.version("hydraulic-exo")
+    except importlib.metadata.PackageNotFoundError:
+        return "unknown (not installed)"
 
 
 def build_parser():
@@ -208,6 +237,7 @@ def build_parser():
         "servo that carries a walking leg. SI units throughout (s, rad, Pa, V).",
         epilog="Quick start: exo run hip-gait --video --plot --out runs/gait",
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     run = commands.add_parser(
@@ -319,8 +349,17 @@ def build_parser():
     tune.add_argument("--force", action="store_true", help="start afresh in a non-empty DIR")
     tune.set_defaults(handler=command_tune)
 
-    show = commands.add_parser("show", help="print the fully resolved scenario as TOML")
+    show = commands.add_parser(
+        "show", help="print the fully resolved scenario as TOML",
+        description="Print the scenario with every key explicit; the keys derived from others "
+        "follow as comments (a saved scenario derives them again when loaded).",
+    )  # fmt: skip
     _scenario_arguments(show)
+    show.add_argument(
+        "--model", metavar="FILE",
+        help="also write the resolved plant model: FILE.xml (MJCF, to read or view; MuJoCo "
+        "rounds some values) or FILE.mjb (exact)",
+    )  # fmt: skip
     show.set_defaults(handler=command_show)
 
     listing = commands.add_parser("scenarios", help="list the built-in scenarios")
@@ -341,7 +380,3 @@ def main(argv=None):
     except KeyboardInterrupt:
         print("exo: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
-
-
-if __name__ == "__main__":
-    sys.exit(main())

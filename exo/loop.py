@@ -23,7 +23,7 @@ import mujoco
 
 from controllers import registry
 from controllers.kernel import kernel
-from exo.gait import HIP_MOMENT, joint_reference
+from exo.gait import HIP_MOMENT, KNEE, joint_reference
 from exo.references import Reference, leg_reference
 
 RUNNING, NOT_FINITE, BEYOND_ANGLE = 0, 1, 2  # loop status; the last two: diverged
@@ -64,6 +64,7 @@ class Layout(NamedTuple):
     hip_qvel: object  # int64[H]
     servo_ctrl: object  # int64[S]: ctrl index of each wearer servo (knee, ankle)
     servo_joint: object  # int64[S]: its gait joint (exo.gait.KNEE or ANKLE)
+    servo_hip: object  # int64[S]: the hip whose leg it is on
     servo_lead: object  # float64[S]: kv/kp, s: the target leads by that times the velocity
     servo_qpos: object  # int64[S]
     wearer_ctrl: object  # int64[W]: ctrl index of a wearer hip torque
@@ -119,20 +120,25 @@ def measured(sensordata, layout, hip, noise):
 
 
 @kernel
-def drive_wearer(t, ctrl, reference, layout, last):
-    """The wearer's part at t: knee and ankle servo targets (leading by kv/kp times the
-    velocity) and the wearer's own hip torques; their references go to ``last``."""
+def drive_wearer(t, ctrl, reference, layout, hip, pose, last):
+    """The wearer's part of the leg of ``hip`` at t: knee and ankle servo targets from the
+    leg's ``pose`` (leading by kv/kp times the velocity) and the wearer's own hip torque;
+    their references go to ``last``."""
     if not reference.periodic:
         return
     first_servo = 1 + layout.valve.shape[0] * HIP_WIDTH
     for servo in range(layout.servo_ctrl.shape[0]):
-        angle, velocity, _, _ = joint_reference(reference.gait, layout.servo_joint[servo], t)
-        ctrl[layout.servo_ctrl[servo]] = angle + layout.servo_lead[servo] * velocity
+        if layout.servo_hip[servo] != hip:
+            continue
+        offset = 0 if layout.servo_joint[servo] == KNEE else 3
+        angle = pose[offset]
+        ctrl[layout.servo_ctrl[servo]] = angle + layout.servo_lead[servo] * pose[offset + 1]
         last[first_servo + SERVO_COLUMNS * servo + 1] = angle
     for wearer in range(layout.wearer_ctrl.shape[0]):
-        torque = layout.wearer_gain * joint_reference(reference.gait, HIP_MOMENT, t)[0]
-        ctrl[layout.wearer_ctrl[wearer]] = torque
-        last[hip_column(layout.wearer_hip[wearer], WEARER_TORQUE)] = torque
+        if layout.wearer_hip[wearer] == hip:
+            torque = layout.wearer_gain * joint_reference(reference.gait, HIP_MOMENT, t)[0]
+            ctrl[layout.wearer_ctrl[wearer]] = torque
+            last[hip_column(hip, WEARER_TORQUE)] = torque
 
 
 @kernel
@@ -141,8 +147,9 @@ def drive(t, step, sensordata, ctrl, cfg, state):
     controller's quantities for the log go to ``state.last``."""
     layout = cfg.layout
     last = state.last
-    drive_wearer(t, ctrl, cfg.reference, layout, last)
     for hip in range(layout.valve.shape[0]):
+        reference, pose = leg_reference(cfg.reference, t)
+        drive_wearer(t, ctrl, cfg.reference, layout, hip, pose, last)
         noise = (0.0, 0.0, 0.0)
         if state.noise.shape[0] > 0:
             noise = (
@@ -151,7 +158,6 @@ def drive(t, step, sensordata, ctrl, cfg, state):
                 state.noise[step, hip, 2],
             )
         late = measured(sensordata, layout, hip, noise)
-        reference, pose = leg_reference(cfg.reference, t)
         current, theta_hat, load_torque = registry.step(
             cfg.controllers[hip], state.controllers[hip], t, late, reference, pose
         )

@@ -1,6 +1,7 @@
 """Matplotlib figures of rollouts and sweeps, written as PNG (atomically)."""
 
 import math
+import textwrap
 
 import matplotlib
 
@@ -10,6 +11,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 from exo import files  # noqa: E402
 
 DPI = 110
+TITLE_CHARACTERS = 95  # per line of a 9-point title on an 8-inch figure
+
+
+def _title(axis, text):
+    """A 9-point title wrapped to fit the figure's width."""
+    axis.set_title(textwrap.fill(text, TITLE_CHARACTERS), fontsize=9)
 
 
 def _save(figure, path):
@@ -45,7 +52,7 @@ def plot_rollout(rollout, scenario, path, title=None):
         current.axhline(limit, color="0.4", lw=0.8, ls="--")
     current.set_ylabel("valve current (V)")
     current.set_xlabel("time (s)")
-    angle.set_title(title or scenario.description, fontsize=9)
+    _title(angle, title or scenario.description)
     for axis in axes:
         axis.grid(alpha=0.3)
     _save(figure, path)
@@ -67,7 +74,7 @@ def plot_overlay(labelled_rollouts, path, title, column="theta", error=False):
         axis.plot(t, values * degrees, lw=1, label=label)
     axis.set_xlabel("time (s)")
     axis.set_ylabel(("tracking error" if error else "hip angle") + " (deg)")
-    axis.set_title(title, fontsize=9)
+    _title(axis, title)
     axis.grid(alpha=0.3)
     axis.legend(fontsize=8, loc="upper right")
     _save(figure, path)
@@ -85,7 +92,7 @@ def plot_error_vs(series, path, title, x_label="delay (s)", y_label="RMS error (
         axis.set_yscale("log")
     axis.set_xlabel(x_label)
     axis.set_ylabel(y_label)
-    axis.set_title(title, fontsize=9)
+    _title(axis, title)
     axis.grid(alpha=0.3, which="both")
     axis.legend(fontsize=8)
     _save(figure, path)

@@ -168,7 +168,7 @@ def render_run_folder(run_dir, path, width, height, fps, camera="side", overlay=
             raise
         egl_failure = failure
     command = [
-        sys.executable, "-m", "exo.cli", "render", str(run_dir), "--out", str(path),
+        sys.executable, "-m", "exo", "render", str(run_dir), "--out", str(path),
         "--width", str(width), "--height", str(height), "--fps", str(fps), "--camera", camera,
     ] + ([] if overlay else ["--no-overlay"])  # fmt: skip
     environment = dict(os.environ, MUJOCO_GL="osmesa")

@@ -30,7 +30,7 @@ def open_loop(*assignments):
 
 
 def servo_ode(hydraulics, inertia):
-    """DESIGN.md section 2, written out again here: the oracle for the MuJoCo bench."""
+    """docs/physics.md §1, written out again here: the oracle for the MuJoCo bench."""
     h = hydraulics
     tau = h.spool_time_constant
 

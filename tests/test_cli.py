@@ -25,7 +25,7 @@ REQUIRED_METRICS = {
 
 def exo(*args, cwd=None):
     return subprocess.run(
-        [sys.executable, "-m", "exo.cli", *args], capture_output=True, text=True, cwd=cwd
+        [sys.executable, "-m", "exo", *args], capture_output=True, text=True, cwd=cwd
     )
 
 
@@ -151,3 +151,25 @@ def test_a_diverging_run_stops_says_so_and_keeps_its_trace(tmp_path):
         rows = list(csv.DictReader(handle))
     assert float(rows[-1]["t"]) == pytest.approx(scores["simulated_time_s"], abs=2e-3)
     assert (out / "scenario.toml").is_file()
+
+
+def test_python_m_exo_prints_the_version():
+    import importlib.metadata
+
+    result = exo("--version")
+    assert result.returncode == 0
+    assert result.stdout.strip() == f"exo {importlib.metadata.version('hydraulic-exo')}"
+
+
+def test_the_trace_carries_its_units_in_a_csvw_sidecar(tmp_path):
+    out = tmp_path / "run"
+    result = exo("run", "hip-gait", "--set", "duration=0.1", "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    with open(out / "trace.csv") as handle:
+        header = handle.readline().strip().split(",")
+    metadata = json.loads((out / "trace.csv-metadata.json").read_text())
+    columns = metadata["tableSchema"]["columns"]
+    assert [c["name"] for c in columns] == header
+    units = {c["name"]: c["unit"] for c in columns}
+    assert units["t"] == "s" and units["theta"] == "rad" and units["pressure"] == "Pa"
+    assert units["valve_current"] == "V" and units["hip_torque"] == "N m"

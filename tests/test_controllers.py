@@ -20,7 +20,7 @@ GAINS = SlidingModeGains(1600.0, 80.0, 150.0, 200.0, 2.0, SATURATION, 1e5)
 
 
 def servo_rates(x, current, load_torque=0.0):
-    """The servo model of DESIGN.md section 2, written out independently."""
+    """The servo model of docs/physics.md §1, written out independently."""
     h = HYDRAULICS
     theta, omega, pressure = x
     drop = h.supply_pressure - math.copysign(1.0, current) * pressure

@@ -1,4 +1,4 @@
-"""The hydraulic parameter set and the flow math against DESIGN.md's numbers."""
+"""The hydraulic parameter set and the flow math against the numbers of docs/physics.md §1."""
 
 import math
 
@@ -15,7 +15,7 @@ def table1():
     return HydraulicParameters()
 
 
-def test_derived_coefficients_match_the_design_brief(table1):
+def test_derived_coefficients_match_the_documented_values(table1):
     assert table1.eta == pytest.approx(2.042, rel=1e-3)
     assert table1.gamma == pytest.approx(8.51e13, rel=1e-3)
     assert table1.phi1(BENCH_INERTIA) == pytest.approx(51.0, rel=1e-3)

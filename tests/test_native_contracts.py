@@ -76,7 +76,7 @@ def test_without_numba_the_python_path_runs_and_says_so_once():
 @needs_numba
 def test_bench_json_has_the_promised_figures():
     result = subprocess.run(
-        [sys.executable, "-m", "exo.cli", "bench", "--json", "--repeats", "1", "--steps", "5000",
+        [sys.executable, "-m", "exo", "bench", "--json", "--repeats", "1", "--steps", "5000",
          "--workers", "1"],
         capture_output=True, text=True,
     )  # fmt: skip

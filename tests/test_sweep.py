@@ -11,7 +11,7 @@ from exo import sweep
 
 
 def exo(*args):
-    return subprocess.run([sys.executable, "-m", "exo.cli", *args], capture_output=True, text=True)
+    return subprocess.run([sys.executable, "-m", "exo", *args], capture_output=True, text=True)
 
 
 def rows(path):
@@ -65,7 +65,7 @@ def test_uncompensated_smc_is_recorded_diverged_or_poor(tmp_path):
 def test_interrupting_a_sweep_keeps_every_finished_run(tmp_path):
     out = tmp_path / "sweep"
     command = [
-        sys.executable, "-m", "exo.cli", "sweep", "paper-bench", "--set", "duration=1.5",
+        sys.executable, "-m", "exo", "sweep", "paper-bench", "--set", "duration=1.5",
         "--grid", "sensor.delay=0.1,0.2,0.3,0.4,0.5,0.6,0.7,0.8", "--backend", "python",
         "--workers", "1", "--out", str(out),
     ]  # fmt: skip

@@ -23,7 +23,7 @@ SMALL = [
 
 
 def exo(*args):
-    return subprocess.run([sys.executable, "-m", "exo.cli", *args], capture_output=True, text=True)
+    return subprocess.run([sys.executable, "-m", "exo", *args], capture_output=True, text=True)
 
 
 def trials(path):
@@ -91,7 +91,7 @@ def test_an_interrupted_study_resumes_without_repeating_finished_trials(tmp_path
     command = [
         sys.executable,
         "-m",
-        "exo.cli",
+        "exo",
         "tune",
         "hip-gait",
         "--trials",

@@ -11,7 +11,7 @@ from exo import video
 
 
 def exo(*args):
-    return subprocess.run([sys.executable, "-m", "exo.cli", *args], capture_output=True, text=True)
+    return subprocess.run([sys.executable, "-m", "exo", *args], capture_output=True, text=True)
 
 
 def test_gait_run_writes_a_video_a_plot_metrics_and_a_trace(tmp_path):
@@ -32,6 +32,8 @@ def test_gait_run_writes_a_video_a_plot_metrics_and_a_trace(tmp_path):
     assert len(frames) == 50  # 2 s at 25 frames per simulated second
     assert frames[0].shape == (240, 320, 3)
     assert frames[-1].std() > 5  # a picture, not a blank frame
+    data = (out / "video.mp4").read_bytes()
+    assert 0 < data.index(b"moov") < data.index(b"mdat")  # the index first: it streams
 
 
 def test_render_a_saved_run_larger_than_the_default_buffer(tmp_path):

@@ -35,6 +35,7 @@ class Servo(NamedTuple):
     joint: str
     gait_joint: int  # exo.gait.KNEE or ANKLE
     column: str  # its trace column; the reference's is column + "_ref" (each + suffix)
+    hip: int = 0  # index into Parts.hips: the leg it is on
     suffix: str = ""
 
 
@@ -132,6 +133,7 @@ def layout(model, parts, wearer_gain):
         hip_qvel=_ints([model.joint(hip.joint).dofadr[0] for hip in hips]),
         servo_ctrl=_ints([servo.id for servo in servos]),
         servo_joint=_ints([servo.gait_joint for servo in parts.servos]),
+        servo_hip=_ints([servo.hip for servo in parts.servos]),
         servo_lead=_floats([-servo.biasprm[2] / servo.gainprm[0] for servo in servos]),
         servo_qpos=_ints([model.joint(servo.joint).qposadr[0] for servo in parts.servos]),
         wearer_ctrl=_ints([model.actuator(wearer.actuator).id for wearer in parts.wearers]),

@@ -91,7 +91,7 @@
   </sensor>
 
   <keyframe>
-    <key name="stand" qpos="0 0 0"/>
+    <key name="home" qpos="0 0 0"/>  <!-- standing: the pose the leg is built and read in -->
     <key name="heel_strike" qpos="0.410 0.007 0.035"/>
     <key name="seated" qpos="1.396 1.571 0.175"/>
   </keyframe>
