@@ -9,7 +9,8 @@ hence the default L = [0.37/D, 0, 0].
 
 State lives in preallocated arrays so that a step allocates nothing:
 ``estimate`` (3: angle rad, velocity rad/s, pressure Pa), ``history`` (the ring of past
-angle estimates, one per step) and ``cursor`` (1 int: the number of stored samples).
+angle estimates, one per step) and ``cursor`` (2 ints: the number of samples recorded,
+and the newest one's slot).
 """
 
 import math
@@ -19,7 +20,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from controllers.kernel import kernel
-from controllers.servo_model import flow_command
+from controllers.servo_model import orifice_step
 
 OPTIMAL_GAIN_DELAY_PRODUCT = 0.37  # L1*D near 1/e gives the fastest non-oscillating error decay
 MIN_DELAY_FOR_GAIN = 0.01  # s: the default gain at delay 0 is 0.37/0.01 = 37 1/s
@@ -97,24 +98,31 @@ def new_state(gains, angle=0.0, velocity=0.0, pressure=0.0):
     """(estimate, history, cursor) arrays, at rest at the given state with a full history."""
     estimate = np.array([angle, velocity, pressure], dtype=np.float64)
     history = np.full(history_length(gains), angle, dtype=np.float64)
-    cursor = np.zeros(1, dtype=np.int64)
+    cursor = np.zeros(2, dtype=np.int64)
     return estimate, history, cursor
+
+
+@kernel
+def ring_index(position, back, size):
+    """The ring slot ``back`` samples before ``position`` (0 <= back < size)."""
+    index = position - back
+    return index + size if index < 0 else index
 
 
 @kernel
 def past_angle(history, cursor, delay, timestep):
     """Linearly interpolated angle estimate ``delay`` seconds before the newest sample."""
     size = history.shape[0]
-    newest = cursor[0]
+    recorded, position = cursor[0], cursor[1]
     lag = delay / timestep
     back = int(math.floor(lag))
     fraction = lag - back
-    if back > newest:  # before the start: at rest at the first sample, not yet overwritten
+    if back > recorded:  # before the start: at rest at the first sample, not yet overwritten
         return history[0]
-    later = history[(newest - back) % size]
-    if fraction <= 0.0 or back + 1 > newest:
+    later = history[ring_index(position, back, size)]
+    if fraction <= 0.0 or back + 1 > recorded:
         return later
-    earlier = history[(newest - back - 1) % size]
+    earlier = history[ring_index(position, back + 1, size)]
     return later + fraction * (earlier - later)
 
 
@@ -122,7 +130,9 @@ def past_angle(history, cursor, delay, timestep):
 def record_angle(history, cursor, angle):
     """Append the newest angle estimate to the ring."""
     cursor[0] += 1
-    history[cursor[0] % history.shape[0]] = angle
+    position = cursor[1] + 1
+    cursor[1] = 0 if position == history.shape[0] else position
+    history[cursor[1]] = angle
 
 
 @kernel
@@ -140,9 +150,10 @@ def observer_step(
     """Advance the estimate by one step with the applied valve current (V) and the late
     angle measurement (rad).
 
-    Semi-implicit Euler as MuJoCo integrates the plant: the pressure first, the velocity
-    from the new pressure (the actuator's ``actearly``) with the damping implicit, then
-    the angle from the new velocity.
+    Semi-implicit Euler as the plant is integrated: the pressure first, its orifice flow
+    implicit (:func:`controllers.servo_model.orifice_step`), the velocity from the new
+    pressure (the actuator's ``actearly``) with the damping implicit, then the angle from
+    the new velocity.
     """
     h = gains.timestep
     angle = estimate[0]
@@ -153,9 +164,12 @@ def observer_step(
         + past_angle(history, cursor, gains.delay_2, h)
     )
     innovation = measured_angle - seen
-    u0 = flow_command(valve_current, pressure, model.supply_pressure)
-    pressure_rate = -model.psi1 * velocity - model.psi2 * pressure + model.flow_gain * u0
-    pressure = pressure + h * (pressure_rate + gains.gain_pressure * innovation)
+    explicit = pressure + h * (
+        -model.psi1 * velocity - model.psi2 * pressure + gains.gain_pressure * innovation
+    )
+    sign = 1.0 if valve_current >= 0.0 else -1.0
+    opening = h * model.flow_gain * abs(valve_current)
+    pressure = orifice_step(explicit, opening, model.supply_pressure, sign)
     pressure = min(max(pressure, model.min_pressure), model.supply_pressure)
     drive = (model.displacement * pressure - load_torque) / inertia
     velocity = (velocity + h * (drive + gains.gain_velocity * innovation)) / (

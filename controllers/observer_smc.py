@@ -32,7 +32,7 @@ class ObserverState(NamedTuple):
 
     estimate: object  # float64[3]
     history: object  # float64[n]
-    cursor: object  # int64[1]
+    cursor: object  # int64[2]: samples recorded, the newest one's slot
 
 
 def gains(settings, nominal):

@@ -38,12 +38,6 @@ def pressure_drop(valve_current, pressure, supply_pressure):
 
 
 @kernel
-def flow_command(valve_current, pressure, supply_pressure):
-    """The paper's u0 = sqrt(Ps - sgn(u)*P_L) * u, in V sqrt(Pa)."""
-    return math.sqrt(pressure_drop(valve_current, pressure, supply_pressure)) * valve_current
-
-
-@kernel
 def valve_current_for(flow_cmd, pressure, model, drop_floor):
     """Invert u0 -> u with the valve's saturation applied (V).
 
@@ -54,3 +48,20 @@ def valve_current_for(flow_cmd, pressure, model, drop_floor):
     current = flow_cmd / math.sqrt(drop)
     limit = model.max_valve_current
     return min(max(current, -limit), limit)
+
+
+@kernel
+def orifice_step(explicit, opening, supply_pressure, sign):
+    """The load pressure P_new (Pa) solving P_new = explicit + sign*opening*sqrt(Ps - sign*P_new):
+    a step whose orifice flow is implicit (backward Euler), everything else in ``explicit``;
+    ``opening`` = dt*H*|u| (>= 0), ``sign`` = sgn(u).
+
+    With y = sqrt(Ps - sign*P_new) >= 0 it is the quadratic y^2 + opening*y - c = 0,
+    c = Ps - sign*explicit, so the valve never drives P_L past sign*Ps; with c <= 0 it
+    passes no flow. Explicit Euler instead overshoots and alternates near that zero.
+    """
+    c = supply_pressure - sign * explicit
+    if c <= 0.0:
+        return explicit
+    y = 2.0 * c / (opening + math.sqrt(opening * opening + 4.0 * c))  # no cancellation
+    return sign * (supply_pressure - y * y)

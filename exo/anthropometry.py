@@ -14,11 +14,11 @@ the heel taken to be 0.2 foot lengths behind the ankle.
 
 import csv
 import functools
+import importlib.resources
 import math
-import pathlib
 from typing import NamedTuple
 
-DATA = pathlib.Path(__file__).resolve().parent / "data" / "anthropometry.csv"
+DATA = importlib.resources.files("exo") / "data" / "anthropometry.csv"
 TABLES = {"winter": "Winter2009_Dempster", "deleva": "deLeva1996_male"}
 ROWS = {
     "winter": {"thigh": "thigh", "shank": "shank(leg)", "foot": "foot"},
@@ -51,7 +51,7 @@ class Leg(NamedTuple):
 
 @functools.cache
 def _table():
-    with open(DATA) as handle:
+    with DATA.open() as handle:
         lines = [line for line in handle if not line.startswith("#")]
     return list(csv.DictReader(lines))
 

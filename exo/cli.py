@@ -140,7 +140,12 @@ def command_bench(args):
 
     from exo import benchmark
 
-    figures = benchmark.measure(args.repeats, args.steps, args.workers)
+    for name, value in (("--repeats", args.repeats), ("--steps", args.steps)):
+        if value < 1:
+            raise scenario.ScenarioError(f"{name} must be at least 1, got {value}")
+    figures = benchmark.measure(
+        args.repeats, args.steps, args.workers, name=args.scenario, assignments=args.assignments
+    )
     print(json.dumps(figures, indent=2) if args.json else benchmark.report(figures))
     return 0
 
@@ -295,9 +300,17 @@ def build_parser():
 
     bench = commands.add_parser(
         "bench", help="steps per second of the closed loop against bare MuJoCo",
-        description="Measure, in one process on the hip-gait leg: bare mj_step, the hydraulic "
-        "actuator, the Python and native closed loops (steps/s and ratios), the real-time "
-        "factor, batch throughput on 1 and all cores, and a 10 s rollout's wall time (s).",
+        description="Measure, in one process on a scenario's plant: bare mj_step, the hydraulic "
+        "actuator, the Python and native closed loops with either servo model (steps/s and "
+        "ratios), the real-time factor, batch throughput on 1 and all cores, and a 10 s "
+        "rollout's wall time (s).",
+    )  # fmt: skip
+    bench.add_argument(
+        "--scenario", default="hip-gait", help="the scenario to measure on (default hip-gait)"
+    )
+    bench.add_argument(
+        "--set", dest="assignments", action="append", default=[], metavar="KEY=VALUE",
+        help="override a scenario key (repeatable)",
     )  # fmt: skip
     bench.add_argument("--json", action="store_true", help="print the figures as one JSON object")
     bench.add_argument("--repeats", type=int, default=5, help="repeats per figure (median taken)")

@@ -81,7 +81,7 @@ class Physics(dm_mujoco.Physics):
 
     def hip_angles(self):
         """True hip angles, rad."""
-        return self.data.qpos[self._runner.cfg.layout.hip_qpos].copy()
+        return self.data.qpos[self._runner.cfg.layout.entries(loop.HIP_QPOS)]
 
     def hip_angle(self):
         """True angle of the first hip, rad."""
@@ -89,11 +89,11 @@ class Physics(dm_mujoco.Physics):
 
     def hip_velocities(self):
         """True hip velocities, rad/s."""
-        return self.data.qvel[self._runner.cfg.layout.hip_qvel].copy()
+        return self.data.qvel[self._runner.cfg.layout.entries(loop.HIP_QVEL)]
 
     def load_pressures(self):
         """True load pressures P_L, Pa."""
-        return self.data.act[self._runner.cfg.layout.pressure_act].copy()
+        return self.data.act[self._runner.cfg.layout.entries(loop.PRESSURE_ACT)]
 
     def measurements(self):
         """float64[hips, 3]: the late (angle rad, velocity rad/s, pressure Pa) each hip's
@@ -137,7 +137,7 @@ class HipTracking(base.Task):
         loop.physics_step1(physics.model.ptr, physics.data.ptr)
 
     def action_spec(self, physics):
-        limit = physics.runner.cfg.layout.valve_limit
+        limit = physics.runner.cfg.layout.entries(loop.VALVE_LIMIT, values=True)
         return specs.BoundedArray(
             shape=limit.shape, dtype=np.float64, minimum=-limit, maximum=limit,
             name="valve_current",

@@ -18,16 +18,16 @@ The hip, knee and ankle angles and the hip moment of ``data/gait_normal_walking.
 
 import csv
 import functools
+import importlib.resources
 import math
-import pathlib
 from typing import NamedTuple
 
 import numpy as np
 
 from controllers.kernel import kernel
 
-DATA = pathlib.Path(__file__).resolve().parent / "data" / "gait_normal_walking.csv"
-HARMONICS = 8  # residual under 0.75 deg on every joint, without high-frequency jerk
+DATA = importlib.resources.files("exo") / "data" / "gait_normal_walking.csv"
+HARMONICS = 10  # every joint within 0.2 deg RMS of the data (max 0.6 deg, the knee)
 HIP, KNEE, ANKLE, HIP_MOMENT = 0, 1, 2, 3
 GAIT, SIT_TO_STAND = 0, 1
 SIT_PHASES = (0.15, 0.45, 0.6, 0.9)  # start flexing, seated, start extending, standing
@@ -48,7 +48,7 @@ class GaitReference(NamedTuple):
 @functools.cache
 def normative():
     """{column: array} of the normative gait table (2 % steps, 0 to 100 %)."""
-    with open(DATA) as handle:
+    with DATA.open() as handle:
         rows = list(csv.DictReader(line for line in handle if not line.startswith("#")))
     return {key: np.array([float(row[key]) for row in rows]) for key in rows[0]}
 
@@ -147,27 +147,71 @@ def sit_to_stand(angle, cycle_time, t):
 
 
 @kernel
-def joint_reference(gait, joint, t):
-    """(q, q', q'', q''') of one joint (HIP, KNEE, ANKLE or HIP_MOMENT) at time t (s)."""
-    if gait.kind == SIT_TO_STAND:
-        if joint == HIP_MOMENT:
-            return 0.0, 0.0, 0.0, 0.0
-        return sit_to_stand(gait.sit_angles[joint], gait.stride_time, t)
-    omega = 2.0 * math.pi / gait.stride_time
-    mean = gait.coefficients[joint, 0, 0]
-    g, g1, g2, g3 = fourier(gait.coefficients, joint, omega, t)
-    start = gait.starts[joint]
-    if joint != HIP_MOMENT:
-        scale = gait.amplitude_scale
-        g, g1, g2, g3 = mean + scale * (g - mean), scale * g1, scale * g2, scale * g3
-        start = mean + scale * (start - mean)
+def fourier_leg(coefficients, omega, t):
+    """:func:`fourier` of the hip, knee and ankle series at once, sharing the harmonics'
+    cosines and sines: (value and three derivatives) of each joint."""
+    c1 = math.cos(omega * t)
+    s1 = math.sin(omega * t)
+    c = 1.0
+    s = 0.0
+    hip0 = coefficients[HIP, 0, 0]
+    knee0 = coefficients[KNEE, 0, 0]
+    ankle0 = coefficients[ANKLE, 0, 0]
+    hip1 = hip2 = hip3 = knee1 = knee2 = knee3 = ankle1 = ankle2 = ankle3 = 0.0
+    for k in range(1, coefficients.shape[2]):
+        c, s = c * c1 - s * s1, s * c1 + c * s1
+        w = k * omega
+        w2 = w * w
+        even = coefficients[HIP, 0, k] * c + coefficients[HIP, 1, k] * s
+        odd = coefficients[HIP, 1, k] * c - coefficients[HIP, 0, k] * s
+        hip0 += even
+        hip1 += w * odd
+        hip2 -= w2 * even
+        hip3 -= w2 * w * odd
+        even = coefficients[KNEE, 0, k] * c + coefficients[KNEE, 1, k] * s
+        odd = coefficients[KNEE, 1, k] * c - coefficients[KNEE, 0, k] * s
+        knee0 += even
+        knee1 += w * odd
+        knee2 -= w2 * even
+        knee3 -= w2 * w * odd
+        even = coefficients[ANKLE, 0, k] * c + coefficients[ANKLE, 1, k] * s
+        odd = coefficients[ANKLE, 1, k] * c - coefficients[ANKLE, 0, k] * s
+        ankle0 += even
+        ankle1 += w * odd
+        ankle2 -= w2 * even
+        ankle3 -= w2 * w * odd
+    return (
+        (hip0, hip1, hip2, hip3),
+        (knee0, knee1, knee2, knee3),
+        (ankle0, ankle1, ankle2, ankle3),
+    )
+
+
+@kernel
+def ramp_terms(gait, t):
+    """The ramp-in smoothstep at t and its time derivatives (1, 0, 0, 0 once ramped in)."""
     if t >= gait.ramp_time:
-        return g, g1, g2, g3
-    if joint == HIP_MOMENT:
-        start = 0.0  # the wearer's torque ramps in from nothing
+        return 1.0, 0.0, 0.0, 0.0
     ramp = gait.ramp_time
     s, s1, s2, s3 = smoothstep(t / ramp)
-    s1, s2, s3 = s1 / ramp, s2 / (ramp * ramp), s3 / (ramp * ramp * ramp)
+    return s, s1 / ramp, s2 / (ramp * ramp), s3 / (ramp * ramp * ramp)
+
+
+@kernel
+def shaped(gait, joint, series, ramp):
+    """A joint's periodic series scaled about its mean and ramped in from its start at rest
+    (the hip moment unscaled, ramped in from nothing)."""
+    g, g1, g2, g3 = series
+    if joint == HIP_MOMENT:
+        start = 0.0
+    else:
+        mean = gait.coefficients[joint, 0, 0]
+        scale = gait.amplitude_scale
+        g, g1, g2, g3 = mean + scale * (g - mean), scale * g1, scale * g2, scale * g3
+        start = mean + scale * (gait.starts[joint] - mean)
+    s, s1, s2, s3 = ramp
+    if s == 1.0 and s1 == 0.0 and s2 == 0.0 and s3 == 0.0:
+        return g, g1, g2, g3
     delta = g - start
     return (
         start + s * delta,
@@ -175,3 +219,31 @@ def joint_reference(gait, joint, t):
         s2 * delta + 2.0 * s1 * g1 + s * g2,
         s3 * delta + 3.0 * s2 * g1 + 3.0 * s1 * g2 + s * g3,
     )
+
+
+@kernel
+def joint_reference(gait, joint, t):
+    """(q, q', q'', q''') of one joint (HIP, KNEE, ANKLE or HIP_MOMENT) at time t (s)."""
+    if gait.kind == SIT_TO_STAND:
+        if joint == HIP_MOMENT:
+            return 0.0, 0.0, 0.0, 0.0
+        return sit_to_stand(gait.sit_angles[joint], gait.stride_time, t)
+    omega = 2.0 * math.pi / gait.stride_time
+    return shaped(gait, joint, fourier(gait.coefficients, joint, omega, t), ramp_terms(gait, t))
+
+
+@kernel
+def leg_references(gait, t):
+    """The hip's, the knee's and the ankle's (q, q', q'', q''') at time t (s), their
+    periodic series evaluated together."""
+    if gait.kind == SIT_TO_STAND:
+        return (
+            joint_reference(gait, HIP, t), joint_reference(gait, KNEE, t),
+            joint_reference(gait, ANKLE, t),
+        )  # fmt: skip
+    hip, knee, ankle = fourier_leg(gait.coefficients, 2.0 * math.pi / gait.stride_time, t)
+    ramp = ramp_terms(gait, t)
+    return (
+        shaped(gait, HIP, hip, ramp), shaped(gait, KNEE, knee, ramp),
+        shaped(gait, ANKLE, ankle, ramp),
+    )  # fmt: skip

@@ -1,18 +1,34 @@
-"""Hydraulics of the rotary servo: the paper's Table 1 parameters and the per-step flow math.
+"""Hydraulics of the rotary servo: the parameters (the paper's Table 1 by default) and the
+per-step update of its states (``docs/physics.md`` §1, §2 and §7).
+
+The paper's load-pressure model:
 
     Q_L  = Cd*w*x_v*sqrt(max(0, Ps - sgn(x_v)*P_L) / rho)
     P_L' = gamma*(Q_L - Omega1*R*omega - Ct*P_L),   gamma = 2*(1 + eta^2)*beta_e/Vt
     x_v  = Kv*u,  or  tau_v*x_v' = Kv*u - x_v  with spool dynamics
 
-P_L lives in [-eta*Ps, Ps] (both chamber pressures within [0, Ps]).
+P_L lives in [-eta*Ps, Ps] (both chamber pressures within [0, Ps]). The two-chamber model
+integrates the chamber pressures P1 and P2 through a laminar-turbulent orifice instead.
+
+Near the orifice's zero the flow is stiff: explicit Euler at 1e-4 s overshoots and
+alternates once Ps - sgn(u)*P_L falls below about (dt*H*|u|/4)^2 (0.78 MPa at 10 V). So the
+update over a step is backward Euler with the hip velocity held, solved in closed form for
+the load-pressure model (a quadratic in sqrt(Ps - sgn(u)*P_new)) and by a monotone Newton
+iteration per chamber for the two-chamber model; the spool's first-order lag is integrated
+exactly. MuJoCo's Euler step then applies exactly that change.
 """
 
 import math
+from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from controllers.kernel import kernel
-from controllers.servo_model import ServoModel, pressure_drop
+from controllers.servo_model import ServoModel, orifice_step, pressure_drop
+
+NEWTON_ITERATIONS = 8  # at most, per chamber and step (about 2 are needed)
+NEWTON_TOLERANCE = 1.0  # Pa
+MIN_VOLUME = 0.05  # of a chamber's volume: the dead volume it never goes below
 
 
 class HydraulicParameters(BaseModel):
@@ -41,6 +57,46 @@ class HydraulicParameters(BaseModel):
     spool_time_constant: float = Field(
         0.0, ge=0, description="first-order spool lag (tau_v), s; 0 = none, as in the paper"
     )
+    model: Literal["load-pressure", "two-chamber"] = Field(
+        "load-pressure",
+        description="load-pressure: the paper's P_L model; two-chamber: chamber pressures "
+        "P1, P2 with a laminar-turbulent orifice, cavitation and relief",
+    )
+    tank_pressure: float = Field(0.0, ge=0, description="return line pressure (Pt), Pa")
+    laminar_pressure: float = Field(
+        1e5, gt=0, description="two-chamber orifice's laminar-turbulent transition (p_cr), Pa"
+    )
+    relief_pressure: float = Field(
+        0.0, ge=0, description="two-chamber: the chambers' relief pressure, Pa; 0 = the supply"
+    )
+    coulomb_friction: float = Field(
+        0.0, ge=0, description="Coulomb friction of the piston seals, N (at the piston)"
+    )
+
+    @model_validator(mode="after")
+    def _pressures_ordered(self):
+        if self.tank_pressure >= self.supply_pressure:
+            raise ValueError("the tank pressure must lie below the supply pressure")
+        if self.relief_pressure and self.relief_pressure < self.supply_pressure:
+            raise ValueError("the relief pressure must not lie below the supply pressure")
+        return self
+
+    @property
+    def relief(self):
+        """The chambers' relief pressure, Pa."""
+        return self.relief_pressure or self.supply_pressure
+
+    @property
+    def chamber_orifice_coefficient(self):
+        """Cd*w*sqrt(2/rho): a metering edge's flow per stroke and sqrt(pressure drop)."""
+        return self.discharge_coefficient * self.area_gradient * math.sqrt(2.0 / self.density)
+
+    def null_pressures(self, load_pressure=0.0):
+        """(P1, P2) at rest with P1 - eta*P2 = ``load_pressure`` (Pa) and P1 + P2 = Ps + Pt:
+        the mean pressure of a closed, symmetric valve's null (``docs/physics.md`` §7)."""
+        total = self.supply_pressure + self.tank_pressure
+        chamber_2 = (total - load_pressure) / (1.0 + self.eta)
+        return total - chamber_2, chamber_2
 
     @property
     def eta(self):
@@ -84,8 +140,16 @@ class HydraulicParameters(BaseModel):
 
     @property
     def min_pressure(self):
-        """-eta*Ps, the lowest load pressure (chamber 1 empty, chamber 2 at supply), Pa."""
+        """The lowest load pressure (chamber 1 empty, chamber 2 at supply, or at relief in
+        the two-chamber model), Pa."""
+        if self.model == "two-chamber":
+            return -self.eta * self.relief
         return -self.eta * self.supply_pressure
+
+    @property
+    def max_pressure(self):
+        """The highest load pressure: the supply (the relief in the two-chamber model), Pa."""
+        return self.relief if self.model == "two-chamber" else self.supply_pressure
 
     @property
     def peak_torque(self):
@@ -135,6 +199,93 @@ def pressure_rate(flow, hip_velocity, pressure, gamma, displacement, leakage):
 
 
 @kernel
-def spool_rate(spool_stroke, valve_current, valve_gain, time_constant):
-    """dx_v/dt (m/s) of the first-order spool."""
-    return (valve_gain * valve_current - spool_stroke) / time_constant
+def spool_stroke(stroke, valve_current, valve_gain, decay):
+    """The first-order spool's stroke (m) one step on, integrated exactly: ``decay`` is
+    exp(-dt/tau_v)."""
+    target = valve_gain * valve_current
+    return target + (stroke - target) * decay
+
+
+@kernel
+def load_pressure_step(pressure, hip_velocity, stroke, dt, gamma, orifice_coefficient,
+                       supply_pressure, displacement, leakage):  # fmt: skip
+    """P_L (Pa) after ``dt`` (s), the stiff orifice flow implicit (backward Euler), the
+    piston's motion and the leakage explicit, the hip velocity held:
+
+        P_new = P + dt*gamma*(Q_L(P_new) - Omega1*R*omega - Ct*P)
+
+    solved in closed form by :func:`controllers.servo_model.orifice_step`.
+    """
+    stiffness = dt * gamma
+    explicit = pressure - stiffness * (displacement * hip_velocity + leakage * pressure)
+    opening = stiffness * orifice_coefficient * abs(stroke)
+    return orifice_step(explicit, opening, supply_pressure, 1.0 if stroke >= 0.0 else -1.0)
+
+
+@kernel
+def orifice(drop, laminar_pressure):
+    """Simscape's laminar-turbulent orifice g(dp) = dp/(dp^2 + p_cr^2)^(1/4) (times
+    Cd*w*|x_v|*sqrt(2/rho) the flow, m^3/s) and dg/d(dp); reverse flow for dp < 0."""
+    square = drop * drop + laminar_pressure * laminar_pressure
+    root = math.sqrt(math.sqrt(square))
+    return drop / root, (0.5 * drop * drop + laminar_pressure * laminar_pressure) / (square * root)
+
+
+@kernel
+def chamber_pressure(pressure, other, stiffness, opening, source, piston_flow, leakage,
+                     laminar_pressure, relief):  # fmt: skip
+    """One chamber's pressure (Pa) after a step: the root of the backward-Euler equation
+
+        F(x) = x - P - k*(q*g(source - x) - m - Ct*(x - P_other)) = 0
+
+    k = dt*beta_e/V(theta) (Pa/m^3); q = Cd*w*|x_v|*sqrt(2/rho); ``source`` the port the
+    spool opens the chamber to (supply or tank), so q*g(source - x) is the flow into it (g is
+    odd: reverse flow when the chamber is above its source); m the piston's flow out of the
+    chamber; P_other the other chamber's pressure in the (weak) internal leakage. F
+    increases with x; Newton starts from the root with a purely turbulent orifice (|g| <=
+    sqrt|dp|), which lies on the outer side of the root, so it converges monotonically.
+    Clipped to [0, relief]: cavitation and the relief valve.
+    """
+    a = 1.0 + stiffness * leakage
+    b = stiffness * opening
+    c = source - pressure + stiffness * piston_flow + stiffness * leakage * (source - other)
+    magnitude = abs(c)
+    y = 2.0 * magnitude / (b + math.sqrt(b * b + 4.0 * a * magnitude)) if magnitude > 0.0 else 0.0
+    x = source - y * y if c >= 0.0 else source + y * y
+    if opening > 0.0:
+        for _ in range(NEWTON_ITERATIONS):
+            flow, slope = orifice(source - x, laminar_pressure)
+            residual = (
+                x - pressure - stiffness * (opening * flow - piston_flow - leakage * (x - other))
+            )
+            step = residual / (1.0 + stiffness * (opening * slope + leakage))
+            x -= step
+            if abs(step) < NEWTON_TOLERANCE:
+                break
+    return min(max(x, 0.0), relief)
+
+
+@kernel
+def chamber_pressures(chamber_1, chamber_2, hip_angle, hip_velocity, stroke, dt,
+                      bulk_modulus, opening_coefficient, supply_pressure, tank_pressure,
+                      volume_1, volume_2, displacement_1, displacement_2, leakage,
+                      laminar_pressure, relief):  # fmt: skip
+    """(P1, P2) in Pa after ``dt`` (s): backward Euler per chamber, angle and velocity held,
+    the internal leakage Gauss-Seidel (chamber 2 sees the new P1). The chamber volumes are
+    V1 + Omega1*R*theta and V2 - Omega2*R*theta, never below MIN_VOLUME of their own."""
+    opening = opening_coefficient * abs(stroke)
+    if stroke >= 0.0:
+        source_1, source_2 = supply_pressure, tank_pressure
+    else:
+        source_1, source_2 = tank_pressure, supply_pressure
+    space_1 = max(volume_1 + displacement_1 * hip_angle, MIN_VOLUME * volume_1)
+    space_2 = max(volume_2 - displacement_2 * hip_angle, MIN_VOLUME * volume_2)
+    new_1 = chamber_pressure(
+        chamber_1, chamber_2, dt * bulk_modulus / space_1, opening, source_1,
+        displacement_1 * hip_velocity, leakage, laminar_pressure, relief,
+    )  # fmt: skip
+    new_2 = chamber_pressure(
+        chamber_2, new_1, dt * bulk_modulus / space_2, opening, source_2,
+        -displacement_2 * hip_velocity, leakage, laminar_pressure, relief,
+    )  # fmt: skip
+    return new_1, new_2

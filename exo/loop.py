@@ -13,7 +13,8 @@ MuJoCo and the whole loop runs without the GIL.
 A model is seen through its :class:`Layout`: arrays of addresses, one entry per hip servo,
 per wearer servo, per wearer hip torque and per logged sensor, so a domain that lacks a
 part simply has none of it. A trace row holds ``t``, then :data:`HIP_COLUMNS` for every
-hip, two columns (angle and reference) for every wearer servo, and one per logged sensor.
+hip, two columns (angle and reference) for every wearer servo, one per logged sensor, and
+the two chamber pressures P1 and P2 (Pa) of every two-chamber servo.
 """
 
 import math
@@ -50,28 +51,54 @@ HIP_WIDTH = len(HIP_COLUMNS)
 SERVO_COLUMNS = 2  # a wearer servo's joint angle and its reference, rad
 
 
-class Layout(NamedTuple):
-    """Where the loop finds each part in a compiled model (int64 and float64 arrays)."""
+# Rows of Layout.index (int64) and Layout.value (float64), and how many entries each uses.
+(
+    VALVE, PRESSURE_ACT, ANGLE_SENSOR, VELOCITY_SENSOR, TORQUE_SENSOR, HIP_QPOS, HIP_QVEL,
+    SERVO_CTRL, SERVO_JOINT, SERVO_HIP, SERVO_QPOS, WEARER_CTRL, WEARER_HIP, GAUGE_SENSOR,
+    CHAMBER_ACT, CHAMBER_HIP,
+) = range(16)  # fmt: skip
+VALVE_LIMIT, DISPLACEMENT, SERVO_LEAD = range(3)
+HIP_ROWS = (VALVE, PRESSURE_ACT, ANGLE_SENSOR, VELOCITY_SENSOR, TORQUE_SENSOR, HIP_QPOS, HIP_QVEL)
+SERVO_ROWS = (SERVO_CTRL, SERVO_JOINT, SERVO_HIP, SERVO_QPOS)
 
-    valve: object  # int64[H]: ctrl index of each hip's hydraulic actuator
-    valve_limit: object  # float64[H]: the plant's valve current limit, V
-    pressure_act: object  # int64[H]: act address of each hip's load pressure P_L
-    displacement: object  # float64[H]: the plant's Omega1*R, m^3/rad (torque per pressure)
-    angle_sensor: object  # int64[H]: sensordata address of the delayed hip angle
-    velocity_sensor: object  # int64[H]: ... the delayed hip velocity
-    torque_sensor: object  # int64[H]: ... the delayed hip torque (pressure times Omega1*R)
-    hip_qpos: object  # int64[H]
-    hip_qvel: object  # int64[H]
-    servo_ctrl: object  # int64[S]: ctrl index of each wearer servo (knee, ankle)
-    servo_joint: object  # int64[S]: its gait joint (exo.gait.KNEE or ANKLE)
-    servo_hip: object  # int64[S]: the hip whose leg it is on
-    servo_lead: object  # float64[S]: kv/kp, s: the target leads by that times the velocity
-    servo_qpos: object  # int64[S]
-    wearer_ctrl: object  # int64[W]: ctrl index of a wearer hip torque
-    wearer_hip: object  # int64[W]: the hip it acts on
+
+class Layout(NamedTuple):
+    """Where the loop finds each part in a compiled model.
+
+    Two arrays hold every address and value, one row per kind of entry and one column per
+    part (the rows above): a hip servo's ``index[VALVE, hip]`` is its ctrl index,
+    ``index[PRESSURE_ACT, hip]`` the act address of its P_L, ``index[ANGLE_SENSOR, hip]``
+    (and VELOCITY, TORQUE) the sensordata address of its delayed sensors, HIP_QPOS and
+    HIP_QVEL its joint's; a wearer servo's SERVO_CTRL, SERVO_JOINT (exo.gait.KNEE or ANKLE),
+    SERVO_HIP (the leg it is on) and SERVO_QPOS; a wearer hip torque's WEARER_CTRL and
+    WEARER_HIP; a logged sensor's GAUGE_SENSOR; a two-chamber servo's CHAMBER_ACT (the act
+    address of P2) and CHAMBER_HIP. ``value[VALVE_LIMIT, hip]`` is the plant's valve limit
+    (V), ``value[DISPLACEMENT, hip]`` its Omega1*R (m^3/rad), ``value[SERVO_LEAD, servo]``
+    how far (s) a servo's target leads its reference. (Two arrays, not one per row: the
+    compiled loop passes them by reference count, which costs per array.)
+    """
+
+    index: object  # int64[16, width]
+    value: object  # float64[3, width]
+    hips: int
+    servos: int
+    wearers: int
+    gauges: int
+    chambers: int
     wearer_gain: float  # N m per N m/kg of normative moment (fraction * body mass)
-    gauge_sensor: object  # int64[G]: sensordata addresses logged as they are
-    columns: int  # trace columns: 1 + H*len(HIP_COLUMNS) + S*SERVO_COLUMNS + G
+    chamber_eta: float  # Omega2/Omega1 of the plant: P1 = P_L + eta*P2
+    columns: int  # trace columns: 1 + hips*HIP_WIDTH + servos*SERVO_COLUMNS + gauges + 2*chambers
+
+    def entries(self, row, values=False):
+        """The used entries of an index row (or, with ``values``, of a value row)."""
+        if values:
+            count = self.servos if row == SERVO_LEAD else self.hips
+            return self.value[row, :count]
+        counts = {WEARER_CTRL: self.wearers, WEARER_HIP: self.wearers,
+                  GAUGE_SENSOR: self.gauges, CHAMBER_ACT: self.chambers,
+                  CHAMBER_HIP: self.chambers}  # fmt: skip
+        count = self.servos if row in SERVO_ROWS else counts.get(row, self.hips)
+        return self.index[row, :count]
 
 
 class LoopConfig(NamedTuple):
@@ -80,7 +107,8 @@ class LoopConfig(NamedTuple):
     controllers: tuple  # each hip's controller gains (NamedTuples of the controller's type)
     reference: Reference
     layout: Layout
-    timestep: float  # s
+    timestep: float  # s, of the physics
+    control_every: int  # physics steps per control period
     log_every: int  # steps between log rows
     divergence_angle: float  # rad: |theta| beyond this stops the run as diverged
 
@@ -113,43 +141,43 @@ def hip_column(hip, quantity):
 def measured(sensordata, layout, hip, noise):
     """The late (angle rad, velocity rad/s, load pressure Pa) the controller of ``hip``
     sees, with ``noise`` (3 values) added."""
-    angle = sensordata[layout.angle_sensor[hip]] + noise[0]
-    velocity = sensordata[layout.velocity_sensor[hip]] + noise[1]
-    pressure = sensordata[layout.torque_sensor[hip]] / layout.displacement[hip] + noise[2]
+    index = layout.index
+    angle = sensordata[index[ANGLE_SENSOR, hip]] + noise[0]
+    velocity = sensordata[index[VELOCITY_SENSOR, hip]] + noise[1]
+    pressure = sensordata[index[TORQUE_SENSOR, hip]] / layout.value[DISPLACEMENT, hip] + noise[2]
     return angle, velocity, pressure
 
 
 @kernel
-def drive_wearer(t, ctrl, reference, layout, hip, pose, last):
-    """The wearer's part of the leg of ``hip`` at t: knee and ankle servo targets from the
-    leg's ``pose`` (leading by kv/kp times the velocity) and the wearer's own hip torque;
-    their references go to ``last``."""
-    if not reference.periodic:
-        return
-    first_servo = 1 + layout.valve.shape[0] * HIP_WIDTH
-    for servo in range(layout.servo_ctrl.shape[0]):
-        if layout.servo_hip[servo] != hip:
-            continue
-        offset = 0 if layout.servo_joint[servo] == KNEE else 3
-        angle = pose[offset]
-        ctrl[layout.servo_ctrl[servo]] = angle + layout.servo_lead[servo] * pose[offset + 1]
-        last[first_servo + SERVO_COLUMNS * servo + 1] = angle
-    for wearer in range(layout.wearer_ctrl.shape[0]):
-        if layout.wearer_hip[wearer] == hip:
-            torque = layout.wearer_gain * joint_reference(reference.gait, HIP_MOMENT, t)[0]
-            ctrl[layout.wearer_ctrl[wearer]] = torque
-            last[hip_column(hip, WEARER_TORQUE)] = torque
+def drive(t, step, sensordata, ctrl, cfg, state, control):
+    """Set the wearer's servo targets at time t and, when ``control``, every hip's valve
+    current; the references and the controller's quantities for the log go to
+    ``state.last``.
 
-
-@kernel
-def drive(t, step, sensordata, ctrl, cfg, state):
-    """Write every hip's valve current (and the wearer's servo targets) at time t; the
-    controller's quantities for the log go to ``state.last``."""
+    The wearer's knee and ankle servos follow the leg's pose (each target leading by its
+    SERVO_LEAD times the velocity), and the wearer adds its own hip torque, when the
+    reference is periodic.
+    """
     layout = cfg.layout
+    index = layout.index
     last = state.last
-    for hip in range(layout.valve.shape[0]):
+    first_servo = 1 + layout.hips * HIP_WIDTH
+    for hip in range(layout.hips):
         reference, pose = leg_reference(cfg.reference, t)
-        drive_wearer(t, ctrl, cfg.reference, layout, hip, pose, last)
+        if cfg.reference.periodic:
+            for servo in range(layout.servos):
+                if index[SERVO_HIP, servo] == hip:
+                    offset = 0 if index[SERVO_JOINT, servo] == KNEE else 3
+                    lead = layout.value[SERVO_LEAD, servo]
+                    ctrl[index[SERVO_CTRL, servo]] = pose[offset] + lead * pose[offset + 1]
+                    last[first_servo + SERVO_COLUMNS * servo + 1] = pose[offset]
+            for wearer in range(layout.wearers):
+                if index[WEARER_HIP, wearer] == hip:
+                    moment = joint_reference(cfg.reference.gait, HIP_MOMENT, t)[0]
+                    ctrl[index[WEARER_CTRL, wearer]] = layout.wearer_gain * moment
+                    last[hip_column(hip, WEARER_TORQUE)] = layout.wearer_gain * moment
+        if not control:
+            continue
         noise = (0.0, 0.0, 0.0)
         if state.noise.shape[0] > 0:
             noise = (
@@ -161,9 +189,9 @@ def drive(t, step, sensordata, ctrl, cfg, state):
         current, theta_hat, load_torque = registry.step(
             cfg.controllers[hip], state.controllers[hip], t, late, reference, pose
         )
-        limit = layout.valve_limit[hip]
+        limit = layout.value[VALVE_LIMIT, hip]
         current = min(max(current, -limit), limit)
-        ctrl[layout.valve[hip]] = current
+        ctrl[index[VALVE, hip]] = current
         last[hip_column(hip, THETA_REF)] = reference[0]
         last[hip_column(hip, THETA_MEASURED)] = late[0]
         last[hip_column(hip, THETA_HAT)] = theta_hat
@@ -175,28 +203,35 @@ def drive(t, step, sensordata, ctrl, cfg, state):
 @kernel
 def record(t, qpos, qvel, act, sensordata, layout, last):
     """Complete ``last`` with the plant's state at t: the trace row."""
+    index = layout.index
     last[0] = t
-    for hip in range(layout.valve.shape[0]):
-        pressure = act[layout.pressure_act[hip]]
-        last[hip_column(hip, THETA)] = qpos[layout.hip_qpos[hip]]
-        last[hip_column(hip, OMEGA)] = qvel[layout.hip_qvel[hip]]
+    for hip in range(layout.hips):
+        pressure = act[index[PRESSURE_ACT, hip]]
+        last[hip_column(hip, THETA)] = qpos[index[HIP_QPOS, hip]]
+        last[hip_column(hip, OMEGA)] = qvel[index[HIP_QVEL, hip]]
         last[hip_column(hip, PRESSURE)] = pressure
-        last[hip_column(hip, HIP_TORQUE)] = pressure * layout.displacement[hip]
-    first_servo = 1 + layout.valve.shape[0] * HIP_WIDTH
-    for servo in range(layout.servo_qpos.shape[0]):
-        last[first_servo + SERVO_COLUMNS * servo] = qpos[layout.servo_qpos[servo]]
-    first_gauge = first_servo + SERVO_COLUMNS * layout.servo_qpos.shape[0]
-    for gauge in range(layout.gauge_sensor.shape[0]):
-        last[first_gauge + gauge] = sensordata[layout.gauge_sensor[gauge]]
+        last[hip_column(hip, HIP_TORQUE)] = pressure * layout.value[DISPLACEMENT, hip]
+    first_servo = 1 + layout.hips * HIP_WIDTH
+    for servo in range(layout.servos):
+        last[first_servo + SERVO_COLUMNS * servo] = qpos[index[SERVO_QPOS, servo]]
+    first_gauge = first_servo + SERVO_COLUMNS * layout.servos
+    for gauge in range(layout.gauges):
+        last[first_gauge + gauge] = sensordata[index[GAUGE_SENSOR, gauge]]
+    first_chamber = first_gauge + layout.gauges
+    for chamber in range(layout.chambers):
+        chamber_2 = act[index[CHAMBER_ACT, chamber]]
+        pressure = act[index[PRESSURE_ACT, index[CHAMBER_HIP, chamber]]]
+        last[first_chamber + 2 * chamber] = pressure + layout.chamber_eta * chamber_2
+        last[first_chamber + 2 * chamber + 1] = chamber_2
 
 
 @kernel
 def status(qpos, qvel, act, layout, divergence_angle):
     """RUNNING, or why the run diverged: NOT_FINITE or BEYOND_ANGLE."""
-    for hip in range(layout.valve.shape[0]):
-        theta = qpos[layout.hip_qpos[hip]]
-        finite = math.isfinite(theta) and math.isfinite(qvel[layout.hip_qvel[hip]])
-        if not (finite and math.isfinite(act[layout.pressure_act[hip]])):
+    for hip in range(layout.hips):
+        theta = qpos[layout.index[HIP_QPOS, hip]]
+        finite = math.isfinite(theta) and math.isfinite(qvel[layout.index[HIP_QVEL, hip]])
+        if not (finite and math.isfinite(act[layout.index[PRESSURE_ACT, hip]])):
             return NOT_FINITE
         if abs(theta) > divergence_angle:
             return BEYOND_ANGLE
@@ -217,14 +252,18 @@ def run_steps(
     dt = cfg.timestep
     layout = cfg.layout
     last = state.last
+    to_control = -first_step % cfg.control_every  # steps until the next control, log row
+    to_log = -first_step % cfg.log_every
     for k in range(steps):
         physics_step1(model, data)
-        drive(t, k, sensordata, ctrl, cfg, state)
-        if (first_step + k) % cfg.log_every == 0 and row < log.shape[0]:
+        drive(t, k, sensordata, ctrl, cfg, state, to_control == 0)
+        to_control = cfg.control_every - 1 if to_control == 0 else to_control - 1
+        if to_log == 0 and row < log.shape[0]:
             record(t, qpos, qvel, act, sensordata, layout, last)
             for column in range(log.shape[1]):
                 log[row, column] = last[column]
             row += 1
+        to_log = cfg.log_every - 1 if to_log == 0 else to_log - 1
         condition = status(qpos, qvel, act, layout, cfg.divergence_angle)
         if condition != RUNNING:
             return k, row, condition

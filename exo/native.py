@@ -24,11 +24,11 @@ import mujoco
 import numpy as np
 
 _KERNEL_PACKAGES = ("controllers", "exo", "exo.domains")
-_PROBE_XML = """<mujoco><worldbody><body><joint name="j"/><inertial pos="0 0 0" mass="1"
-diaginertia="1 1 1"/></body></worldbody><actuator><general joint="j" dyntype="user"/>
-</actuator></mujoco>"""
-_MODEL_FIELDS = ("actuator_dynprm", "actuator_ctrlrange", "actuator_actadr", "actuator_actnum")
-_DATA_FIELDS = ("ctrl", "act", "act_dot", "actuator_velocity")
+_PROBE_XML = """<mujoco><size nuser_actuator="2"/><worldbody><body><joint name="j"/>
+<inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/></body></worldbody><actuator>
+<general joint="j" dyntype="user"/></actuator></mujoco>"""
+_MODEL_FIELDS = ("actuator_user", "actuator_ctrlrange", "actuator_actadr", "actuator_actnum")
+_DATA_FIELDS = ("ctrl", "act", "act_dot", "actuator_length", "actuator_velocity")
 _SCAN_CHUNK = 4096  # bytes
 _SCAN_LIMIT = 1 << 24  # bytes: mjData holds large solver statistics before its pointers
 
@@ -135,15 +135,16 @@ if numba is not None:
     _f64_field = _pointer_field(types.float64)
     _i32_field = _pointer_field(types.int32)
 
-    _DYNPRM = OFFSETS["actuator_dynprm"]
+    _USER = OFFSETS["actuator_user"]
     _CTRLRANGE = OFFSETS["actuator_ctrlrange"]
     _ACTADR = OFFSETS["actuator_actadr"]
     _ACTNUM = OFFSETS["actuator_actnum"]
     _CTRL = OFFSETS["ctrl"]
     _ACT = OFFSETS["act"]
     _ACT_DOT = OFFSETS["act_dot"]
+    _LENGTH = OFFSETS["actuator_length"]
     _VELOCITY = OFFSETS["actuator_velocity"]
-    _NDYN = 10
+    _NUSER = actuator.NUSER  # every model the project builds has this many user values
 
     def _native_act_dyn(m, d, i):
         """mjcb_act_dyn: the same math as :func:`exo.actuator.python_act_dyn`."""
@@ -152,15 +153,14 @@ if numba is not None:
         adr = _i32_field(m, _ACTADR)[i]
         n = _i32_field(m, _ACTNUM)[i]
         act = _f64_field(d, _ACT)
-        prm = numba.carray(_f64_field(m, _DYNPRM), (_NDYN * (i + 1),))[_NDYN * i :]
-        stroke_rate, rate = actuator.actuator_rates(
-            valve_current, act[adr + n - 1], _f64_field(d, _VELOCITY)[i], act[adr], n == 2, prm
+        prm = numba.carray(_f64_field(m, _USER), (_NUSER * (i + 1),))[_NUSER * i :]
+        stroke, chamber_2, pressure = actuator.servo_update(
+            valve_current, act, adr, n, _f64_field(d, _LENGTH)[i], _f64_field(d, _VELOCITY)[i],
+            prm,
+        )  # fmt: skip
+        return actuator.write_rates(
+            act, _f64_field(d, _ACT_DOT), adr, n, stroke, chamber_2, pressure, prm
         )
-        if n == 2:
-            act_dot = _f64_field(d, _ACT_DOT)
-            act_dot[adr] = stroke_rate
-            act_dot[adr + 1] = rate
-        return rate
 
     @overload(loop.physics_step1)
     def _physics_step1(model, data):
@@ -197,7 +197,7 @@ def _compiled():
             act_dyn = numba.cfunc(
                 types.float64(types.voidptr, types.voidptr, types.int32), nogil=True, cache=True
             )(_native_act_dyn)
-            run_steps = numba.njit(nogil=True, cache=True)(loop.run_steps)
+            run_steps = numba.njit(nogil=True, cache=True, error_model="numpy")(loop.run_steps)
             _COMPILED.append((act_dyn.ctypes, run_steps))
         except Exception as error:  # noqa: BLE001 - fall back to the Python path
             UNAVAILABLE_REASON = f"numba failed to compile the loop ({error})"

@@ -56,6 +56,11 @@ def nominal(scenario):
     loads = _nominal_loads(json.dumps(tree, sort_keys=True))
     servo = scenario.nominal_hydraulics().servo_model()
     return tuple(
-        Nominal(servo=servo, load=load, timestep=scenario.timestep, delay=scenario.sensor.delay)
+        Nominal(
+            servo=servo,
+            load=load,
+            timestep=scenario.controller.period,
+            delay=scenario.sensor.delay,
+        )  # fmt: skip
         for load in loads
     )

@@ -14,10 +14,11 @@ from pydantic import Field
 from controllers.kernel import kernel
 from controllers.signals import CONSTANT, SIGNAL_KINDS, Signal, SignalSettings, evaluate, signal
 from exo import gait
-from exo.gait import ANKLE, HIP, KNEE, GaitReference, joint_reference
+from exo.gait import GaitReference, leg_references
 
 PERIODIC_KINDS = {"gait": gait.GAIT, "sit-to-stand": gait.SIT_TO_STAND}
 REFERENCE_KINDS = (*SIGNAL_KINDS, *PERIODIC_KINDS)
+NORMATIVE_STRIDE_TIME = 1.175  # s: 1/cadence, the normative data's 0.851 strides/s
 IDLE_SIGNAL = Signal(CONSTANT, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)  # a periodic reference's
 
 
@@ -28,8 +29,9 @@ class ReferenceSettings(SignalSettings):
         "step", description="step (pre-filtered), sine, chirp, constant, gait or sit-to-stand"
     )
     stride_time: float = Field(
-        1.1, gt=0.3, le=20, description="gait stride time (sit-to-stand: cycle time), s"
-    )
+        NORMATIVE_STRIDE_TIME, gt=0.3, le=20,
+        description="gait stride time (sit-to-stand: cycle time), s; default the data's cadence",
+    )  # fmt: skip
     amplitude_scale: float = Field(
         1.0, ge=0, le=2, description="scale of the gait's joint excursions about their means"
     )
@@ -83,9 +85,8 @@ def leg_reference(reference, t):
     at t (s): angles in rad. A signal leaves the knee and ankle at rest."""
     if not reference.periodic:
         return evaluate(reference.signal, t), (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    knee, knee1, knee2, _ = joint_reference(reference.gait, KNEE, t)
-    ankle, ankle1, ankle2, _ = joint_reference(reference.gait, ANKLE, t)
-    return joint_reference(reference.gait, HIP, t), (knee, knee1, knee2, ankle, ankle1, ankle2)
+    hip, knee, ankle = leg_references(reference.gait, t)
+    return hip, (knee[0], knee[1], knee[2], ankle[0], ankle[1], ankle[2])
 
 
 def initial_pose(reference):

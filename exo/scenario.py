@@ -101,7 +101,9 @@ def _believed(settings, what):
         __doc__=f"What the controller believes of the {what}; unset keys equal the plant's.",
         **{
             name: (
-                Annotated[float | None, *info.metadata],
+                Annotated[info.annotation | None, *info.metadata]
+                if info.metadata
+                else info.annotation | None,
                 Field(None, description=info.description),
             )
             for name, info in settings.model_fields.items()
@@ -137,6 +139,15 @@ ControllerSettings = create_model(
                 for name, controller in registry.CONTROLLERS.items()
             ),
         ),
+    ),
+    period=(
+        float | None,
+        Field(
+            None,
+            gt=0,
+            le=0.01,
+            description="control period, s: a whole number of timesteps; default the timestep",
+        ),  # fmt: skip
     ),
     load_model=(
         Literal["leg", "none"],
@@ -217,6 +228,14 @@ class Scenario(_Section):
             setattr(section, name, value)
             derived[f"{path}.{name}"] = value
 
+        if self.controller.period is None:
+            fill(self.controller, "controller", "period", self.timestep)
+        steps = self.controller.period / self.timestep
+        if abs(steps - round(steps)) > 1e-6 * steps or round(steps) < 1:
+            raise ValueError(
+                f"controller.period = {self.controller.period} s must be a whole number of "
+                f"timesteps ({self.timestep} s)"
+            )
         nominal = self.controller.nominal
         for name in ("inertia", "leg_mass_scale"):
             if getattr(nominal, name) is None:

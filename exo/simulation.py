@@ -61,6 +61,7 @@ def loop_config(scenario, model, controllers=None):
         reference=references.reference(scenario.reference),
         layout=parts.layout(model, domain.model_parts(scenario), domain.wearer_gain(scenario)),
         timestep=scenario.timestep,
+        control_every=round(scenario.controller.period / scenario.timestep),
         log_every=log_every(scenario),
         divergence_angle=scenario.metrics.divergence_angle,
     )
@@ -76,29 +77,34 @@ def initial_state(model, data, scenario, cfg, pressure=None):
     hip, knee, ankle = references.initial_pose(cfg.reference)
     if scenario.plant.initial_angle is not None:
         hip = scenario.plant.initial_angle
-    for servo in range(layout.servo_ctrl.shape[0]):
-        angle = knee if layout.servo_joint[servo] == gait.KNEE else ankle
-        data.qpos[layout.servo_qpos[servo]] = angle
-        data.ctrl[layout.servo_ctrl[servo]] = angle
-    data.qpos[layout.hip_qpos] = hip
+    joints = layout.entries(loop.SERVO_JOINT)
+    angles = np.where(joints == gait.KNEE, knee, ankle)
+    data.qpos[layout.entries(loop.SERVO_QPOS)] = angles
+    data.ctrl[layout.entries(loop.SERVO_CTRL)] = angles
+    data.qpos[layout.entries(loop.HIP_QPOS)] = hip
+    displacement = layout.entries(loop.DISPLACEMENT, values=True)
     if pressure is None:
         mujoco.mj_forward(model, data)
-        pressures = data.qfrc_bias[layout.hip_qvel] / layout.displacement
+        pressures = data.qfrc_bias[layout.entries(loop.HIP_QVEL)] / displacement
     else:
-        pressures = np.full(layout.valve.shape[0], float(pressure))
-    data.act[layout.pressure_act] = pressures
+        pressures = np.full(layout.hips, float(pressure))
+    data.act[layout.entries(loop.PRESSURE_ACT)] = pressures
+    hydraulics = scenario.plant.hydraulics
+    chambers = zip(layout.entries(loop.CHAMBER_ACT), layout.entries(loop.CHAMBER_HIP), strict=True)
+    for chamber, h in chambers:
+        data.act[chamber] = hydraulics.null_pressures(pressures[h])[1]
     mujoco.mj_forward(model, data)
     rest = {}
-    for h in range(layout.valve.shape[0]):
-        rest[layout.angle_sensor[h]] = hip
-        rest[layout.velocity_sensor[h]] = 0.0
-        rest[layout.torque_sensor[h]] = pressures[h] * layout.displacement[h]
+    for h in range(layout.hips):
+        rest[layout.index[loop.ANGLE_SENSOR, h]] = hip
+        rest[layout.index[loop.VELOCITY_SENSOR, h]] = 0.0
+        rest[layout.index[loop.TORQUE_SENSOR, h]] = pressures[h] * displacement[h]
     for sensor in range(model.nsensor):
         nsample = int(model.sensor_history[sensor, 0])
         if nsample > 0:
             value = rest[int(model.sensor_adr[sensor])]
             mujoco.mj_initSensorHistory(model, data, sensor, None, np.full(nsample, value), 0.0)
-    return np.full(layout.valve.shape[0], hip), pressures
+    return np.full(layout.hips, hip), pressures
 
 
 def choose_backend(requested):
@@ -120,7 +126,10 @@ class ClosedLoop:
         self.model = plant.plant_model(scenario)
         self.data = mujoco.MjData(self.model)
         self.cfg = loop_config(scenario, self.model, controllers)
-        self.columns, self.units = parts.columns(plant.domain(scenario).model_parts(scenario))
+        self.columns, self.units = parts.columns(
+            plant.domain(scenario).model_parts(scenario),
+            scenario.plant.hydraulics.model == "two-chamber",
+        )
         self.steps = int(round(scenario.duration / scenario.timestep))
         self.rows = self.steps // self.cfg.log_every + 1
         noise = scenario.sensor.noise
@@ -129,7 +138,7 @@ class ClosedLoop:
 
     @property
     def hips(self):
-        return self.cfg.layout.valve.shape[0]
+        return self.cfg.layout.hips
 
     def reset(self, pressure=None):
         """Back to t = 0 at rest, controller states and noise sequence included; the load

@@ -138,10 +138,11 @@ def test_help_lists_options_with_units():
 
 def test_a_diverging_run_stops_says_so_and_keeps_its_trace(tmp_path):
     out = tmp_path / "unstable"
-    # a 100 times stiffer oil at a 1 ms step: the hydraulic mode is beyond the integrator
+    # the valve held fully open spins the free rotor past the divergence angle
     result = exo(
-        "run", "paper-bench", "--set", "controller.kind=open-loop", "--set", "timestep=1e-3",
-        "--set", "plant.hydraulics.bulk_modulus=7.45e10", "--out", str(out),
+        "run", "paper-bench", "--set", "controller.kind=open-loop",
+        "--set", "controller.current.kind=constant", "--set", "controller.current.offset=10.0",
+        "--out", str(out),
     )  # fmt: skip
     assert result.returncode == 3
     assert "diverged at t =" in result.stdout

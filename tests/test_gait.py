@@ -83,3 +83,36 @@ def test_sit_to_stand_reaches_its_angles_and_returns():
     assert gait.joint_reference(ref, gait.HIP, 5.9)[0] == pytest.approx(0.0)
     rising = [gait.joint_reference(ref, gait.HIP, t)[1] for t in np.linspace(0.9, 2.7, 50)]
     assert min(rising) >= 0.0
+
+
+@pytest.mark.parametrize(
+    ("joint", "column", "offset"),
+    [
+        (gait.HIP, "hip_deg", -TILT),
+        (gait.KNEE, "knee_deg", 0.0),
+        (gait.ANKLE, "ankle_dorsi_deg", 0.0),
+    ],
+)
+def test_every_joint_stays_within_a_fifth_of_a_degree_rms_of_the_data(joint, column, offset):
+    data = gait.normative()
+    steady = reference(ramp=1e-9, stride=1.0)
+    fitted = np.array(
+        [
+            math.degrees(gait.joint_reference(steady, joint, p / 100)[0])
+            for p in data["percent_gait"]
+        ]
+    )
+    residual = fitted - (data[column] + offset)
+    assert np.sqrt(np.mean(residual**2)) <= 0.2
+    assert np.max(np.abs(residual)) <= 0.6
+
+
+def test_the_default_stride_is_the_datas_cadence():
+    import re
+
+    from exo import references, scenario
+
+    header = gait.DATA.read_text().split("percent_gait")[0]
+    cadence = float(re.search(r"Cadence ([0-9.]+)", header).group(1))  # strides per second
+    assert references.ReferenceSettings().stride_time == pytest.approx(1 / cadence, abs=1e-3)
+    assert scenario.load("hip-gait").reference.stride_time == pytest.approx(1 / cadence, abs=1e-3)

@@ -5,7 +5,7 @@ import math
 import pytest
 from pydantic import ValidationError
 
-from exo.hydraulics import HydraulicParameters, pressure_rate, spool_rate, valve_flow
+from exo.hydraulics import HydraulicParameters, pressure_rate, spool_stroke, valve_flow
 
 BENCH_INERTIA = 0.06  # kg m^2
 
@@ -70,6 +70,11 @@ def test_pressure_rate_balances_flow_motion_and_leakage(table1):
 
 
 def test_spool_lag_approaches_the_commanded_stroke(table1):
-    # first-order lag: the rate is (Kv u - x_v)/tau
-    assert spool_rate(0.0, 1.0, table1.valve_gain, 0.01) == pytest.approx(table1.valve_gain / 0.01)
-    assert spool_rate(table1.valve_gain, 1.0, table1.valve_gain, 0.01) == 0.0
+    # first-order lag tau x_v' = Kv u - x_v, stepped exactly: Kv u (1 - exp(-t/tau)) from rest
+    tau, dt = 0.01, 1e-4
+    decay = math.exp(-dt / tau)
+    stroke = 0.0
+    for _ in range(100):
+        stroke = spool_stroke(stroke, 1.0, table1.valve_gain, decay)
+    assert stroke == pytest.approx(table1.valve_gain * (1 - math.exp(-100 * dt / tau)), rel=1e-12)
+    assert spool_stroke(table1.valve_gain, 1.0, table1.valve_gain, decay) == table1.valve_gain

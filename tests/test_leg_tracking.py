@@ -12,9 +12,10 @@ RMS_LIMIT_DEG = 0.25
 
 
 def gait_rms(*assignments):
-    the_scenario = scenario.load("hip-gait", ["duration=3.3", *assignments])
+    the_scenario = scenario.load("hip-gait", ["duration=3.525", *assignments])  # 3 strides
     result = metrics.compute(simulation.simulate(the_scenario), the_scenario)
-    assert the_scenario.metrics.start == pytest.approx(1.1)  # strides after the first
+    stride = the_scenario.reference.stride_time
+    assert the_scenario.metrics.start == pytest.approx(stride)  # strides after the first
     return result
 
 

@@ -96,19 +96,36 @@ def delay_sensors(spec, parts, sensor):
             delayed.interp = INTERPOLATION[sensor.interp]
 
 
+FRICTION_TIME_CONSTANT = 5  # timesteps: the seal friction constraint's solref time constant
+
+
 def configure_hips(spec, parts, hydraulics):
-    """Every hip's hydraulic actuator, and the piston friction on its joint."""
+    """Every hip's hydraulic actuator, and the piston's viscous and seal (Coulomb) friction
+    on its joint, as MuJoCo's joint damping and frictionloss. The friction constraint is
+    made stiff (a time constant of a few steps instead of MuJoCo's 0.02 s), so that sliding
+    at hip speeds of a few tenths of a rad/s already meets the full Coulomb force, and the
+    rotor sticks to within micro-radians below it."""
+    if spec.option.integrator == mujoco.mjtIntegrator.mjINT_RK4:
+        raise ValueError("the hydraulic servo's update assumes an Euler or implicit integrator")
     for hip in parts.hips:
-        actuator.configure(spec.actuator(hip.actuator), hydraulics)
-        spec.joint(hip.joint).damping[0] = hydraulics.damping
+        actuator.configure(spec, spec.actuator(hip.actuator), hydraulics)
+        joint = spec.joint(hip.joint)
+        joint.damping[0] = hydraulics.damping
+        joint.frictionloss = hydraulics.coulomb_friction * hydraulics.radius
+        joint.solref_friction = [FRICTION_TIME_CONSTANT * spec.option.timestep, 1.0]
 
 
-def _ints(values):
-    return np.array(values, dtype=np.int64)
+def two_chamber(model, hip):
+    """Whether the servo of a Hip in a compiled model is the two-chamber one."""
+    servo = model.actuator(hip.actuator)
+    return model.actuator_user[servo.id, actuator.MODEL] == actuator.TWO_CHAMBER
 
 
-def _floats(values):
-    return np.array(values, dtype=np.float64)
+def servo_lead(model, servo):
+    """How far (s) a position servo's target leads its reference: kv/kp, the velocity
+    feedforward that cancels the servo's damping, plus half a timestep, so that the target
+    held over a step is the reference at the step's midpoint (second order in dt)."""
+    return -servo.biasprm[2] / servo.gainprm[0] + 0.5 * model.opt.timestep
 
 
 def layout(model, parts, wearer_gain):
@@ -116,36 +133,59 @@ def layout(model, parts, wearer_gain):
     hips = parts.hips
     valves = [model.actuator(hip.actuator) for hip in hips]
     servos = [model.actuator(servo.actuator) for servo in parts.servos]
-    columns = 1 + len(hips) * len(loop.HIP_COLUMNS) + len(servos) * loop.SERVO_COLUMNS
+    chambered = [h for h, hip in enumerate(hips) if two_chamber(model, hip)]
 
-    def sensor_adr(names):
-        return _ints([model.sensor(name).adr[0] for name in names])
+    def sensors(names):
+        return [model.sensor(name).adr[0] for name in names]
 
+    rows = {
+        loop.VALVE: [valve.id for valve in valves],
+        loop.PRESSURE_ACT: [valve.actadr[0] + valve.actnum[0] - 1 for valve in valves],
+        loop.ANGLE_SENSOR: sensors(hip.angle_sensor for hip in hips),
+        loop.VELOCITY_SENSOR: sensors(hip.velocity_sensor for hip in hips),
+        loop.TORQUE_SENSOR: sensors(hip.torque_sensor for hip in hips),
+        loop.HIP_QPOS: [model.joint(hip.joint).qposadr[0] for hip in hips],
+        loop.HIP_QVEL: [model.joint(hip.joint).dofadr[0] for hip in hips],
+        loop.SERVO_CTRL: [servo.id for servo in servos],
+        loop.SERVO_JOINT: [servo.gait_joint for servo in parts.servos],
+        loop.SERVO_HIP: [servo.hip for servo in parts.servos],
+        loop.SERVO_QPOS: [model.joint(servo.joint).qposadr[0] for servo in parts.servos],
+        loop.WEARER_CTRL: [model.actuator(wearer.actuator).id for wearer in parts.wearers],
+        loop.WEARER_HIP: [wearer.hip for wearer in parts.wearers],
+        loop.GAUGE_SENSOR: sensors(gauge.sensor for gauge in parts.gauges),
+        loop.CHAMBER_ACT: [valves[h].actadr[0] + valves[h].actnum[0] - 2 for h in chambered],
+        loop.CHAMBER_HIP: chambered,
+    }
+    values = {
+        loop.VALVE_LIMIT: [valve.ctrlrange[1] for valve in valves],
+        loop.DISPLACEMENT: [valve.gainprm[0] for valve in valves],
+        loop.SERVO_LEAD: [servo_lead(model, servo) for servo in servos],
+    }
+    width = max(1, *(len(entries) for entries in rows.values()))
+    index = np.zeros((len(rows), width), dtype=np.int64)
+    for row, entries in rows.items():
+        index[row, : len(entries)] = entries
+    value = np.zeros((len(values), width))
+    for row, entries in values.items():
+        value[row, : len(entries)] = entries
+    columns = 1 + len(hips) * loop.HIP_WIDTH + len(servos) * loop.SERVO_COLUMNS
     return loop.Layout(
-        valve=_ints([valve.id for valve in valves]),
-        valve_limit=_floats([valve.ctrlrange[1] for valve in valves]),
-        pressure_act=_ints([valve.actadr[0] + valve.actnum[0] - 1 for valve in valves]),
-        displacement=_floats([valve.gainprm[0] for valve in valves]),
-        angle_sensor=sensor_adr([hip.angle_sensor for hip in hips]),
-        velocity_sensor=sensor_adr([hip.velocity_sensor for hip in hips]),
-        torque_sensor=sensor_adr([hip.torque_sensor for hip in hips]),
-        hip_qpos=_ints([model.joint(hip.joint).qposadr[0] for hip in hips]),
-        hip_qvel=_ints([model.joint(hip.joint).dofadr[0] for hip in hips]),
-        servo_ctrl=_ints([servo.id for servo in servos]),
-        servo_joint=_ints([servo.gait_joint for servo in parts.servos]),
-        servo_hip=_ints([servo.hip for servo in parts.servos]),
-        servo_lead=_floats([-servo.biasprm[2] / servo.gainprm[0] for servo in servos]),
-        servo_qpos=_ints([model.joint(servo.joint).qposadr[0] for servo in parts.servos]),
-        wearer_ctrl=_ints([model.actuator(wearer.actuator).id for wearer in parts.wearers]),
-        wearer_hip=_ints([wearer.hip for wearer in parts.wearers]),
+        index=index,
+        value=value,
+        hips=len(hips),
+        servos=len(servos),
+        wearers=len(parts.wearers),
+        gauges=len(parts.gauges),
+        chambers=len(chambered),
         wearer_gain=float(wearer_gain),
-        gauge_sensor=sensor_adr([gauge.sensor for gauge in parts.gauges]),
-        columns=columns + len(parts.gauges),
+        chamber_eta=float(model.actuator_user[valves[0].id, actuator.ETA]),
+        columns=columns + len(parts.gauges) + 2 * len(chambered),
     )
 
 
-def columns(parts):
-    """(names, units) of the trace's columns."""
+def columns(parts, two_chamber_servos=False):
+    """(names, units) of the trace's columns; ``two_chamber_servos``: every hip's servo is
+    the two-chamber one, whose chamber pressures are logged."""
     names, units = ["t"], ["s"]
     for hip in parts.hips:
         names += [name + hip.suffix for name in loop.HIP_COLUMNS]
@@ -155,4 +195,8 @@ def columns(parts):
         units += ["rad", "rad"]
     names += [gauge.column for gauge in parts.gauges]
     units += [gauge.unit for gauge in parts.gauges]
+    if two_chamber_servos:
+        for hip in parts.hips:
+            names += ["pressure_1" + hip.suffix, "pressure_2" + hip.suffix]
+            units += ["Pa", "Pa"]
     return tuple(names), tuple(units)
