@@ -100,10 +100,11 @@ def sliding_mode_current(
     ``inertia`` (kg m^2), ``load_torque`` (N m, opposing positive motion) and its rate
     (N m/s) come from the load model; the paper's bench has J fixed and no load.
     """
-    phi1 = model.damping / inertia
-    phi2 = model.displacement / inertia
-    load_acceleration = -load_torque / inertia
-    load_jerk = -load_torque_rate / inertia
+    per_inertia = 1.0 / inertia
+    phi1 = model.damping * per_inertia
+    phi2 = model.displacement * per_inertia
+    load_acceleration = -load_torque * per_inertia
+    load_jerk = -load_torque_rate * per_inertia
     e = angle - ref
     e1 = velocity - ref1
     e2 = (-phi1 * velocity + phi2 * pressure + load_acceleration) - ref2

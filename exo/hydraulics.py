@@ -27,7 +27,7 @@ from controllers.kernel import kernel
 from controllers.servo_model import ServoModel, orifice_step, pressure_drop
 
 NEWTON_ITERATIONS = 8  # at most, per chamber and step (about 2 are needed)
-NEWTON_TOLERANCE = 1.0  # Pa
+NEWTON_TOLERANCE = 100.0  # Pa, of the last step: convergence is quadratic, what remains is << 1 Pa
 MIN_VOLUME = 0.05  # of a chamber's volume: the dead volume it never goes below
 
 
@@ -226,9 +226,10 @@ def load_pressure_step(pressure, hip_velocity, stroke, dt, gamma, orifice_coeffi
 def orifice(drop, laminar_pressure):
     """Simscape's laminar-turbulent orifice g(dp) = dp/(dp^2 + p_cr^2)^(1/4) (times
     Cd*w*|x_v|*sqrt(2/rho) the flow, m^3/s) and dg/d(dp); reverse flow for dp < 0."""
-    square = drop * drop + laminar_pressure * laminar_pressure
-    root = math.sqrt(math.sqrt(square))
-    return drop / root, (0.5 * drop * drop + laminar_pressure * laminar_pressure) / (square * root)
+    laminar = laminar_pressure * laminar_pressure
+    square = drop * drop + laminar
+    inverse = 1.0 / (square * math.sqrt(math.sqrt(square)))  # (dp^2 + p_cr^2)^(-5/4)
+    return drop * square * inverse, (0.5 * drop * drop + laminar) * inverse
 
 
 @kernel

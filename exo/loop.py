@@ -1,10 +1,10 @@
 """One step of the closed loop, and the loop over many steps.
 
 Data flows one way per step: MuJoCo's first half-step computes positions, velocities and
-the (natively delayed) sensors at time t; :func:`drive` turns the late measurements and
-the reference into each hip's valve current in ``ctrl`` (and sets the wearer's servo
-targets); the second half-step integrates the servos' states (act_dyn), applies the
-torques and advances to t + dt.
+the (natively delayed) sensors at time t; the references, the wearer and each hip's
+controller turn the late measurements into the valve currents in ``ctrl``; the second
+half-step integrates the servos' states (act_dyn), applies the torques and advances to
+t + dt.
 
 The same source runs as plain Python (the readable reference) and compiled by
 :mod:`exo.native`, where ``physics_step1``/``physics_step2`` become direct calls into
@@ -149,58 +149,6 @@ def measured(sensordata, layout, hip, noise):
 
 
 @kernel
-def drive(t, step, sensordata, ctrl, cfg, state, control):
-    """Set the wearer's servo targets at time t and, when ``control``, every hip's valve
-    current; the references and the controller's quantities for the log go to
-    ``state.last``.
-
-    The wearer's knee and ankle servos follow the leg's pose (each target leading by its
-    SERVO_LEAD times the velocity), and the wearer adds its own hip torque, when the
-    reference is periodic.
-    """
-    layout = cfg.layout
-    index = layout.index
-    last = state.last
-    first_servo = 1 + layout.hips * HIP_WIDTH
-    for hip in range(layout.hips):
-        reference, pose = leg_reference(cfg.reference, t)
-        if cfg.reference.periodic:
-            for servo in range(layout.servos):
-                if index[SERVO_HIP, servo] == hip:
-                    offset = 0 if index[SERVO_JOINT, servo] == KNEE else 3
-                    lead = layout.value[SERVO_LEAD, servo]
-                    ctrl[index[SERVO_CTRL, servo]] = pose[offset] + lead * pose[offset + 1]
-                    last[first_servo + SERVO_COLUMNS * servo + 1] = pose[offset]
-            for wearer in range(layout.wearers):
-                if index[WEARER_HIP, wearer] == hip:
-                    moment = joint_reference(cfg.reference.gait, HIP_MOMENT, t)[0]
-                    ctrl[index[WEARER_CTRL, wearer]] = layout.wearer_gain * moment
-                    last[hip_column(hip, WEARER_TORQUE)] = layout.wearer_gain * moment
-        if not control:
-            continue
-        noise = (0.0, 0.0, 0.0)
-        if state.noise.shape[0] > 0:
-            noise = (
-                state.noise[step, hip, 0],
-                state.noise[step, hip, 1],
-                state.noise[step, hip, 2],
-            )
-        late = measured(sensordata, layout, hip, noise)
-        current, theta_hat, load_torque = registry.step(
-            cfg.controllers[hip], state.controllers[hip], t, late, reference, pose
-        )
-        limit = layout.value[VALVE_LIMIT, hip]
-        current = min(max(current, -limit), limit)
-        ctrl[index[VALVE, hip]] = current
-        last[hip_column(hip, THETA_REF)] = reference[0]
-        last[hip_column(hip, THETA_MEASURED)] = late[0]
-        last[hip_column(hip, THETA_HAT)] = theta_hat
-        last[hip_column(hip, OMEGA_REF)] = reference[1]
-        last[hip_column(hip, VALVE_CURRENT)] = current
-        last[hip_column(hip, LOAD_TORQUE)] = load_torque
-
-
-@kernel
 def record(t, qpos, qvel, act, sensordata, layout, last):
     """Complete ``last`` with the plant's state at t: the trace row."""
     index = layout.index
@@ -245,18 +193,63 @@ def run_steps(
     """Run up to ``steps`` closed-loop steps from time t (s), logging every ``log_every``
     steps into ``log`` from ``row`` on.
 
+    Each step, for every hip: the leg's reference; the wearer's knee and ankle servo
+    targets from its pose (each leading by its SERVO_LEAD times the velocity) and the
+    wearer's own hip torque, when the reference is periodic; then, every ``control_every``
+    steps, the late measurements and the controller's valve current, clamped to the plant's
+    valve. The references and the controller's quantities go to ``state.last``, the trace
+    row. (One function: the compiled loop pays for every call that passes the
+    configuration.)
+
     Returns (steps done, rows written, status); stops early, as NOT_FINITE or
     BEYOND_ANGLE, when the state is no longer finite or a hip's |theta| exceeds the
     divergence angle.
     """
     dt = cfg.timestep
     layout = cfg.layout
+    index = layout.index
     last = state.last
+    first_servo = 1 + layout.hips * HIP_WIDTH
     to_control = -first_step % cfg.control_every  # steps until the next control, log row
     to_log = -first_step % cfg.log_every
     for k in range(steps):
         physics_step1(model, data)
-        drive(t, k, sensordata, ctrl, cfg, state, to_control == 0)
+        for hip in range(layout.hips):
+            reference, pose = leg_reference(cfg.reference, t)
+            if cfg.reference.periodic:
+                for servo in range(layout.servos):
+                    if index[SERVO_HIP, servo] == hip:
+                        offset = 0 if index[SERVO_JOINT, servo] == KNEE else 3
+                        lead = layout.value[SERVO_LEAD, servo]
+                        ctrl[index[SERVO_CTRL, servo]] = pose[offset] + lead * pose[offset + 1]
+                        last[first_servo + SERVO_COLUMNS * servo + 1] = pose[offset]
+                for wearer in range(layout.wearers):
+                    if index[WEARER_HIP, wearer] == hip:
+                        moment = joint_reference(cfg.reference.gait, HIP_MOMENT, t)[0]
+                        ctrl[index[WEARER_CTRL, wearer]] = layout.wearer_gain * moment
+                        last[hip_column(hip, WEARER_TORQUE)] = layout.wearer_gain * moment
+            if to_control != 0:
+                continue
+            noise = (0.0, 0.0, 0.0)
+            if state.noise.shape[0] > 0:
+                noise = (
+                    state.noise[k, hip, 0],
+                    state.noise[k, hip, 1],
+                    state.noise[k, hip, 2],
+                )
+            late = measured(sensordata, layout, hip, noise)
+            current, theta_hat, load_torque = registry.step(
+                cfg.controllers[hip], state.controllers[hip], t, late, reference, pose
+            )
+            limit = layout.value[VALVE_LIMIT, hip]
+            current = min(max(current, -limit), limit)
+            ctrl[index[VALVE, hip]] = current
+            last[hip_column(hip, THETA_REF)] = reference[0]
+            last[hip_column(hip, THETA_MEASURED)] = late[0]
+            last[hip_column(hip, THETA_HAT)] = theta_hat
+            last[hip_column(hip, OMEGA_REF)] = reference[1]
+            last[hip_column(hip, VALVE_CURRENT)] = current
+            last[hip_column(hip, LOAD_TORQUE)] = load_torque
         to_control = cfg.control_every - 1 if to_control == 0 else to_control - 1
         if to_log == 0 and row < log.shape[0]:
             record(t, qpos, qvel, act, sensordata, layout, last)
