@@ -18,8 +18,16 @@ import dataclasses
 from collections.abc import Callable
 from typing import NamedTuple
 
+from pydantic import BaseModel, ConfigDict
+
 from controllers.load import LoadModel
 from controllers.servo_model import ServoModel
+
+
+class Settings(BaseModel):
+    """A settings section of a scenario: strict types, no unknown keys, finite numbers."""
+
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
 
 
 class Nominal(NamedTuple):

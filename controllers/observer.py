@@ -17,8 +17,9 @@ import math
 from typing import Annotated, NamedTuple
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
+from controllers.base import Settings
 from controllers.kernel import kernel
 from controllers.servo_model import orifice_step
 
@@ -27,10 +28,8 @@ MIN_DELAY_FOR_GAIN = 0.01  # s: the default gain at delay 0 is 0.37/0.01 = 37 1/
 STABILITY_LIMIT = math.pi / 2  # L1*D beyond this: the estimate's error grows
 
 
-class ObserverSettings(BaseModel):
+class ObserverSettings(Settings):
     """Delayed-output observer; its gain and delays default from the sensor delay."""
-
-    model_config = ConfigDict(extra="forbid", strict=True)
 
     gain: list[float] = Field(
         [], max_length=3,
@@ -48,9 +47,10 @@ class ObserverSettings(BaseModel):
         1.0, ge=0, le=3, description="the delay the observer assumes, x the sensor delay"
     )
 
-    def derive(self, sensor_delay):
+    def derive(self, sensor_delay, warn):
         """Fill the gain and the delays left empty from the sensor delay (s); returns the
-        names of the fields filled."""
+        names of the fields filled. ``warn(message)`` is told of a gain the observer is
+        unstable with."""
         filled = []
         if not self.delays:
             self.delays = [self.delay_ratio * sensor_delay] * 2
@@ -63,6 +63,13 @@ class ObserverSettings(BaseModel):
             filled.append("gain")
         elif len(self.gain) != 3:
             raise ValueError("controller.observer.gain needs 3 values [L1, L2, L3]")
+        else:
+            product = self.gain[0] * 0.5 * sum(self.delays)
+            if product >= STABILITY_LIMIT:
+                warn(
+                    f"controller.observer.gain: L1*D = {product:.3g} is beyond pi/2, where the "
+                    "observer's error grows (s + L1*exp(-s*D) = 0 has unstable roots)"
+                )
         return filled
 
 

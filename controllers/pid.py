@@ -9,16 +9,14 @@ wind up. ``integral`` is a 1-element array holding the error integral (rad s).
 from typing import NamedTuple
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
-from controllers.base import Controller
+from controllers.base import Controller, Settings
 from controllers.kernel import kernel
 
 
-class PidSettings(BaseModel):
+class PidSettings(Settings):
     """PID baseline on the delayed angle, with velocity feedforward."""
-
-    model_config = ConfigDict(extra="forbid", strict=True)
 
     kp: float = Field(5.0, ge=0, description="proportional gain, V/rad")
     ki: float = Field(0.0, ge=0, description="integral gain, V/(rad s)")

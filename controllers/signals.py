@@ -16,18 +16,17 @@ All add ``offset``; before ``start`` every signal is at rest at ``offset``.
 import math
 from typing import Literal, NamedTuple
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
+from controllers.base import Settings
 from controllers.kernel import kernel
 
 STEP, SINE, CHIRP, CONSTANT = 0, 1, 2, 3
 SIGNAL_KINDS = {"step": STEP, "sine": SINE, "chirp": CHIRP, "constant": CONSTANT}
 
 
-class SignalSettings(BaseModel):
+class SignalSettings(Settings):
     """A test signal: a hip reference (rad) or an open-loop valve current (V)."""
-
-    model_config = ConfigDict(extra="forbid", strict=True)
 
     kind: Literal[tuple(SIGNAL_KINDS)] = Field(
         "step", description="signal shape: step (pre-filtered), sine, chirp or constant"

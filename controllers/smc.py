@@ -21,9 +21,9 @@ uncompensated case, whose delay margin is a few milliseconds.
 
 from typing import Literal, NamedTuple
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
-from controllers.base import Controller, no_state
+from controllers.base import Controller, Settings, no_state
 from controllers.kernel import kernel
 from controllers.load import LoadModel, hip_load
 from controllers.servo_model import ServoModel, valve_current_for
@@ -33,10 +33,8 @@ SIGN = 1  # discontinuous switching sgn(S)
 SWITCHING = {"saturation": SATURATION, "sign": SIGN}
 
 
-class SmcSettings(BaseModel):
+class SmcSettings(Settings):
     """Sliding-mode gains; lambda1 = wc^2, lambda2 = 2*wc put a double pole at -wc."""
-
-    model_config = ConfigDict(extra="forbid", strict=True)
 
     lambda1: float = Field(1600.0, ge=0, description="surface position gain, 1/s^2")
     lambda2: float = Field(80.0, ge=0, description="surface velocity gain, 1/s")

@@ -38,10 +38,18 @@ class RunResult:
         return "diverged" if self.metrics["diverged"] else "ok"
 
 
+def one_line(failure, limit=300):
+    """An exception as one line of at most ``limit`` characters."""
+    text = " ".join(f"{type(failure).__name__}: {failure}".split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def worker_count(requested=None):
-    """Workers to use: ``requested``, or every core this process may run on."""
-    if requested:
-        return max(1, int(requested))
+    """Workers to use: ``requested`` (at least 1), or every core this process may run on."""
+    if requested is not None:
+        if int(requested) < 1:
+            raise scenario_module.ScenarioError(f"--workers must be at least 1, got {requested}")
+        return int(requested)
     try:
         return len(os.sched_getaffinity(0))
     except AttributeError:
@@ -74,8 +82,9 @@ def uses_threads(backend="auto"):
 
 def run_batch(scenarios, workers=None, backend="auto", keep_rollouts=False, on_result=None,
               processes=False):  # fmt: skip
-    """Run every scenario (a Scenario, or an Exception saying why it is invalid); in
-    processes when ``processes`` or when the native path is unavailable, else in threads.
+    """Run every scenario (a Scenario, an Exception saying why it is invalid, or None to
+    skip it); in processes when ``processes`` or when the native path is unavailable, else
+    in threads.
 
     ``on_result(result)`` is called in the calling thread as each one finishes. Returns the
     RunResults in order of the input. On KeyboardInterrupt the rollouts under way stop,
@@ -92,6 +101,8 @@ def run_batch(scenarios, workers=None, backend="auto", keep_rollouts=False, on_r
         )
     pending = {}
     for index, item in enumerate(scenarios):
+        if item is None:
+            continue
         if isinstance(item, Exception):
             results[index] = RunResult(index, None, None, None, str(item))
             if on_result is not None:
@@ -112,9 +123,7 @@ def run_batch(scenarios, workers=None, backend="auto", keep_rollouts=False, on_r
                 scores, rollout = future.result()
                 results[index] = RunResult(index, item, scores, rollout, None)
             except Exception as failure:  # noqa: BLE001 - recorded, the batch goes on
-                results[index] = RunResult(
-                    index, item, None, None, f"{type(failure).__name__}: {failure}"
-                )
+                results[index] = RunResult(index, item, None, None, one_line(failure))
             if on_result is not None:
                 on_result(results[index])
     except KeyboardInterrupt:

@@ -1,12 +1,15 @@
 """The ``exo`` command line.
 
-Exit codes: 0 success, 2 bad input (one line on stderr names the problem), 3 the run
-diverged (its files are written), 4 rendering failed (the other files are written),
-130 interrupted (finished work is kept).
+Exit codes: 0 success; 2 bad input or an output that cannot be written (one line on stderr
+names the problem, nothing is written); 3 the run diverged (its files are written); 4
+rendering failed (the other files are written); 130 interrupted by Ctrl-C (SIGINT) and 143
+terminated (SIGTERM), finished work kept and no temporary file left.
 """
 
 import argparse
+import math
 import pathlib
+import signal
 import sys
 
 from exo import files, scenario
@@ -15,10 +18,30 @@ EXIT_USAGE = 2
 EXIT_DIVERGED = 3
 EXIT_RENDERING = 4
 EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 143
+RUN_OUTPUTS = (
+    "scenario.toml", "trace.csv", "trace.csv-metadata.json", "metrics.json", "run.json",
+    "plot.png", "video.mp4",
+)  # fmt: skip
 
 
 class RenderingFailed(RuntimeError):
     """Rendering failed after the run's other files were written."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, handled as Ctrl-C is: what is finished is kept."""
+
+
+def _terminate(number, frame):
+    raise Terminated()
+
+
+def interrupted(error, kept):
+    """Say what an interrupted command kept; returns its exit code."""
+    print(f"exo: {'terminated' if isinstance(error, Terminated) else 'interrupted'}; {kept}",
+          file=sys.stderr)  # fmt: skip
+    return EXIT_TERMINATED if isinstance(error, Terminated) else EXIT_INTERRUPTED
 
 
 def _scenario_arguments(parser):
@@ -70,26 +93,42 @@ def _render(run_dir, path, args):
     return frames
 
 
+def _warn(the_scenario):
+    for line in the_scenario.warnings:
+        print(f"exo: warning: {line}", file=sys.stderr)
+
+
 def command_run(args):
     """Run a scenario headless; write its run folder, and a video and a plot if asked."""
     if args.video:
         _check_video_arguments(args)
     the_scenario = scenario.load(args.scenario, args.assignments)
-    out = files.check_output(args.out, args.force)
+    _warn(the_scenario)
+    from exo import plant, runs, simulation
 
-    from exo import runs, simulation
-
-    rollout = simulation.simulate(the_scenario, backend=args.backend)
-    scores = runs.write(out, the_scenario, rollout)
-    written = ["metrics.json", "trace.csv", "scenario.toml"]
-    if args.plot:
-        from exo import plots  # matplotlib takes most of a second to import
-
-        plots.plot_rollout(rollout, the_scenario, pathlib.Path(out) / "plot.png")
-        written.append("plot.png")
     if args.video:
-        frames = _render(out, pathlib.Path(out) / "video.mp4", args)
-        written.append(f"video.mp4 ({frames} frames)")
+        from exo import video
+
+        video.check_camera(plant.plant_model(the_scenario), args.camera)
+    written = []
+    with files.claim(args.out, args.force, RUN_OUTPUTS) as out:
+        try:
+            rollout = simulation.simulate(the_scenario, backend=args.backend)
+            scores = runs.write(out, the_scenario, rollout)
+            written += ["metrics.json", "trace.csv", "scenario.toml"]
+            if args.plot:
+                from exo import plots  # matplotlib takes most of a second to import
+
+                plots.plot_rollout(rollout, the_scenario, out / "plot.png")
+                written.append("plot.png")
+            if args.video:
+                frames = _render(out, out / "video.mp4", args)
+                written.append(f"video.mp4 ({frames} frames)")
+        except KeyboardInterrupt as error:
+            kept = f"kept {', '.join(written)} in {out}/" if written else "nothing was written"
+            return interrupted(error, kept)
+    for line in rollout.warnings:
+        print(f"exo: warning: {line}", file=sys.stderr)
     rms = scores["rms_error_deg"]
     overrides = f" with {', '.join(args.assignments)}" if args.assignments else ""
     print(
@@ -107,7 +146,15 @@ def command_render(args):
     _check_video_arguments(args)
     run_dir = pathlib.Path(args.run)
     path = pathlib.Path(args.out) if args.out else run_dir / "video.mp4"
-    frames = _render(run_dir, path, args)
+    if path.is_dir() or path.suffix != ".mp4":
+        raise scenario.ScenarioError(f"--out '{path}': the video must be a file ending in .mp4")
+    from exo import plant, runs, video
+
+    video.check_camera(plant.plant_model(runs.read(run_dir)[0]), args.camera)
+    try:
+        frames = _render(run_dir, path, args)
+    except KeyboardInterrupt as error:
+        return interrupted(error, f"no video written to {path}")
     print(f"wrote {path} ({frames} frames, {args.width}x{args.height} at {args.fps} fps)")
     return 0
 
@@ -120,10 +167,12 @@ def command_sweep(args):
         results = sweep.run(
             args.scenario, args.grid, args.assignments, args.out, workers=args.workers,
             force=args.force, keep_traces=args.traces, plot=args.plot, backend=args.backend,
+            resume=args.resume,
         )  # fmt: skip
-    except KeyboardInterrupt:
-        print(f"exo: interrupted; finished runs kept in {args.out}/results.csv", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    except KeyboardInterrupt as error:
+        table = pathlib.Path(args.out) / "results.csv"
+        kept = len(table.read_text().splitlines()) - 1 if table.is_file() else 0
+        return interrupted(error, f"{kept} finished runs kept in {table}; --resume runs the others")
     counts = {
         status: sum(r.status == status for r in results) for status in ("ok", "diverged", "failed")
     }
@@ -165,6 +214,10 @@ def command_tune(args):
             weights[name] = float(value)
         except ValueError:
             raise scenario.ScenarioError(f"--penalty {name}: weight must be a number") from None
+        if not (math.isfinite(weights[name]) and weights[name] >= 0):
+            raise scenario.ScenarioError(
+                f"--penalty {name}: weight must be a finite number >= 0, got {value}"
+            )
     if args.trials < 1:
         raise scenario.ScenarioError(f"--trials must be at least 1, got {args.trials}")
     try:
@@ -175,9 +228,9 @@ def command_tune(args):
             dask=args.dask, seed=args.seed, sampler=args.sampler, storage=args.storage,
             resume=args.resume, force=args.force,
         )  # fmt: skip
-    except KeyboardInterrupt:
-        print(f"exo: interrupted; the study in {args.out} resumes with --resume", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    except KeyboardInterrupt as error:
+        return interrupted(error, f"the finished trials are kept; --resume continues the study in "
+                           f"{args.out}")  # fmt: skip
     lines = [f"{summary['trials']} trials, best objective {summary['best_value']:.4g}"]
     for group in ("tuning", "holdout"):
         if group in summary:
@@ -286,6 +339,10 @@ def build_parser():
     )  # fmt: skip
     sweep.add_argument("--out", required=True, metavar="DIR", help="output folder")
     sweep.add_argument("--force", action="store_true", help="overwrite a non-empty output folder")
+    sweep.add_argument(
+        "--resume", action="store_true",
+        help="continue the sweep in DIR: run only the runs results.csv does not hold yet",
+    )  # fmt: skip
     sweep.add_argument("--workers", type=int, default=None, help="parallel runs (default: cores)")
     sweep.add_argument("--traces", action="store_true", help="keep each run's trace.csv")
     sweep.add_argument(
@@ -382,14 +439,21 @@ def build_parser():
 
 def main(argv=None):
     args = build_parser().parse_args(argv)
+    signal.signal(signal.SIGTERM, _terminate)
+    from exo import simulation
+
+    simulation.quiet_mujoco_warnings()  # into each run's warnings, not MUJOCO_LOG.TXT
     try:
         return args.handler(args)
     except (scenario.ScenarioError, files.OutputExistsError) as error:
         print(f"exo: error: {error}", file=sys.stderr)
         return EXIT_USAGE
+    except OSError as error:  # a full disk or a vanished folder while writing
+        where = f" '{error.filename}'" if error.filename else ""
+        print(f"exo: error: cannot write{where}: {error.strerror or error}", file=sys.stderr)
+        return EXIT_USAGE
     except RenderingFailed as error:
         print(f"exo: error: rendering failed: {error}", file=sys.stderr)
         return EXIT_RENDERING
-    except KeyboardInterrupt:
-        print("exo: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    except KeyboardInterrupt as error:
+        return interrupted(error, "finished work is kept")

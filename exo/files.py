@@ -1,41 +1,83 @@
-"""Writing results so that an interrupted run never leaves a half-written file.
+"""Writing results so that nothing is lost or left half-written.
 
-Every file is written under a temporary name in its destination folder and renamed into
-place, which is atomic on POSIX file systems.
+- Every file is written under a temporary hidden name (``.NAME.XXXX.part.EXT``) in its
+  destination folder and renamed into place, which is atomic on POSIX file systems; a
+  failed write (a full disk) removes its temporary file.
+- An output folder is claimed for one process (:func:`claim`, an advisory ``flock`` on the
+  folder, released by the kernel even when the process is killed), so two runs never write
+  into one folder; the next run into a folder removes the temporary files a killed one
+  left behind.
+- :func:`together` writes a group of files that belong together (a run folder, a sweep's
+  row and its run) as one, SIGINT and SIGTERM held back meanwhile (:func:`uninterrupted`).
 """
 
 import contextlib
+import contextvars
+import fcntl
 import json
 import os
 import pathlib
+import shutil
+import signal
 import tempfile
+import threading
 
 import numpy as np
 
 _UMASK = os.umask(0)
 os.umask(_UMASK)
+LEFTOVERS = ".*.part*"  # the temporary files of atomic_path, left only by a killed process
 
 
 class OutputExistsError(FileExistsError):
-    """The output folder holds results and overwriting was not asked for."""
+    """The output folder cannot be used: it holds results, is in use, or is not writable."""
 
 
 @contextlib.contextmanager
 def atomic_path(path):
-    """Yield a temporary path beside ``path``; it replaces ``path`` only on success."""
+    """Yield a temporary path beside ``path``; it replaces ``path`` only on success (or,
+    inside :func:`together`, when the whole group has been written)."""
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     handle, temporary = tempfile.mkstemp(
         prefix=f".{path.stem}.", suffix=f".part{path.suffix}", dir=path.parent
     )
     os.close(handle)
+    handed_over = False
     try:
         yield pathlib.Path(temporary)
         os.chmod(temporary, 0o666 & ~_UMASK)  # mkstemp makes it private; results are not
-        os.replace(temporary, path)
+        group = _GROUP.get()
+        if group is None:
+            os.replace(temporary, path)
+        else:
+            group.append((temporary, path))
+            handed_over = True
     finally:
-        if os.path.exists(temporary):
+        if not handed_over and os.path.exists(temporary):
             os.unlink(temporary)
+
+
+_GROUP = contextvars.ContextVar("group", default=None)
+
+
+@contextlib.contextmanager
+def together():
+    """Write the files of the block as one: each goes to its temporary file as it is
+    written, and all are renamed into place only once every one is (SIGINT and SIGTERM
+    held meanwhile); if any write fails, none appears."""
+    renames = []
+    token = _GROUP.set(renames)
+    try:
+        with uninterrupted():
+            yield
+            for temporary, path in renames:
+                os.replace(temporary, path)
+    finally:
+        _GROUP.reset(token)
+        for temporary, _ in renames:
+            if os.path.exists(temporary):
+                os.unlink(temporary)
 
 
 def write_text(path, text):
@@ -57,13 +99,93 @@ def write_csv(path, columns, rows):
         )
 
 
-def check_output(directory, force):
-    """Refuse an output folder that already holds files unless ``force``; creates nothing."""
+def _remove(path):
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    else:
+        path.unlink()
+
+
+@contextlib.contextmanager
+def claim(directory, force=False, outputs=(), keep=False):
+    """Hold an output folder for this process while the block runs; yields its Path.
+
+    Refused, with an OutputExistsError naming the folder: a path that is not a folder or
+    cannot be written, a folder another process holds, and one that already holds files
+    unless ``force`` (then the names or globs in ``outputs``, an earlier run's results,
+    are removed first) or ``keep`` (a resumed sweep or study continues in it). Temporary
+    files a killed run left are removed. A folder the claim created and that is still
+    empty at the end is removed again.
+    """
     directory = pathlib.Path(directory)
     if directory.exists() and not directory.is_dir():
         raise OutputExistsError(f"output path '{directory}' exists and is not a folder")
-    if directory.is_dir() and any(directory.iterdir()) and not force:
+    created = not directory.exists()
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        handle = os.open(directory, os.O_RDONLY)
+    except OSError as error:
         raise OutputExistsError(
-            f"output folder '{directory}' already holds files; pass --force to overwrite"
-        )
-    return directory
+            f"output folder '{directory}' cannot be created ({error.strerror})"
+        ) from None
+    try:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise OutputExistsError(
+                f"output folder '{directory}' is in use by another exo process"
+            ) from None
+        for leftover in directory.rglob(LEFTOVERS):
+            _remove(leftover)
+        _check_writable(directory)
+        if not created and any(directory.iterdir()) and not keep:
+            if not force:
+                raise OutputExistsError(
+                    f"output folder '{directory}' already holds files; pass --force to overwrite"
+                )
+            for pattern in outputs:
+                for stale in directory.glob(pattern):
+                    _remove(stale)
+        try:
+            yield directory
+        finally:
+            if created and directory.is_dir() and not any(directory.iterdir()):
+                directory.rmdir()
+    finally:
+        os.close(handle)
+
+
+def _check_writable(directory):
+    try:
+        handle, probe = tempfile.mkstemp(prefix=".exo.", suffix=".part", dir=directory)
+        os.close(handle)
+        os.unlink(probe)
+    except OSError as error:
+        raise OutputExistsError(
+            f"output folder '{directory}' cannot be written ({error.strerror})"
+        ) from None
+
+
+@contextlib.contextmanager
+def uninterrupted():
+    """Hold SIGINT and SIGTERM back until the block is done, then deliver them (in the
+    main thread; elsewhere signals do not arrive anyway)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    pending = []
+    held = (signal.SIGINT, signal.SIGTERM)
+    previous = {number: signal.getsignal(number) for number in held}
+    for number in held:
+        signal.signal(number, lambda number, frame: pending.append(number))
+    try:
+        yield
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+        for number in pending:
+            handler = previous[number]
+            if callable(handler):
+                handler(number, None)
+            elif handler == signal.SIG_DFL:
+                signal.raise_signal(number)

@@ -21,8 +21,9 @@ exactly. MuJoCo's Euler step then applies exactly that change.
 import math
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import ConfigDict, Field, model_validator
 
+from controllers.base import Settings
 from controllers.kernel import kernel
 from controllers.servo_model import ServoModel, orifice_step, pressure_drop
 
@@ -31,10 +32,10 @@ NEWTON_TOLERANCE = 100.0  # Pa, of the last step: convergence is quadratic, what
 MIN_VOLUME = 0.05  # of a chamber's volume: the dead volume it never goes below
 
 
-class HydraulicParameters(BaseModel):
+class HydraulicParameters(Settings):
     """Physical parameters of valve and cylinder (SI units); defaults are the paper's Table 1."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
+    model_config = ConfigDict(frozen=True)
 
     area_1: float = Field(2.4e-4, gt=0, description="effective area of chamber 1 (Omega1), m^2")
     area_2: float = Field(4.9e-4, gt=0, description="effective area of chamber 2 (Omega2), m^2")

@@ -33,23 +33,25 @@ def versions():
 
 
 def write(directory, the_scenario, rollout):
-    """Write a run folder; returns the metrics dict."""
+    """Write a run folder, all its files or none; returns the metrics dict."""
     directory = pathlib.Path(directory)
     scores = metrics.compute(rollout, the_scenario)
-    files.write_text(directory / "scenario.toml", scenario.to_toml(the_scenario, comments=True))
-    files.write_csv(directory / "trace.csv", rollout.columns, rollout.trace)
-    files.write_json(directory / "trace.csv-metadata.json", trace_metadata(rollout))
-    files.write_json(directory / "metrics.json", scores)
-    files.write_json(
-        directory / "run.json",
-        {
-            "seed": the_scenario.seed,
-            "backend": rollout.backend,
-            "versions": versions(),
-            "command": sys.argv,
-            "derived": the_scenario.derived,
-        },
-    )
+    with files.together():  # all five files, or none
+        files.write_text(directory / "scenario.toml", scenario.to_toml(the_scenario, comments=True))
+        files.write_csv(directory / "trace.csv", rollout.columns, rollout.trace)
+        files.write_json(directory / "trace.csv-metadata.json", trace_metadata(rollout))
+        files.write_json(directory / "metrics.json", scores)
+        files.write_json(
+            directory / "run.json",
+            {
+                "seed": the_scenario.seed,
+                "backend": rollout.backend,
+                "versions": versions(),
+                "command": sys.argv,
+                "derived": the_scenario.derived,
+                "warnings": [*the_scenario.warnings, *rollout.warnings],
+            },
+        )
     return scores
 
 
@@ -68,12 +70,37 @@ def trace_metadata(rollout):
 
 
 def read(directory):
-    """(scenario, trace rows, column names) of a saved run folder."""
+    """(scenario, trace rows, column names) of a saved run folder; a folder whose trace is
+    missing, empty, cut short or not numbers is refused with one line."""
     directory = pathlib.Path(directory)
-    if not (directory / "trace.csv").is_file():
+    path = directory / "trace.csv"
+    if not path.is_file():
         raise scenario.ScenarioError(f"'{directory}' is not a run folder (no trace.csv)")
     the_scenario = scenario.load(str(directory / "scenario.toml"))
-    with open(directory / "trace.csv") as handle:
-        columns = tuple(handle.readline().strip().split(","))
-    trace = np.atleast_2d(np.loadtxt(directory / "trace.csv", delimiter=",", skiprows=1))
+    columns, trace = read_csv(path)
+    for needed in ("t", "theta", "theta_ref"):
+        if needed not in columns:
+            raise scenario.ScenarioError(f"trace '{path}' has no column '{needed}'")
     return the_scenario, trace, columns
+
+
+def read_csv(path):
+    """(column names, float rows) of a CSV with a header row; lines starting with # are
+    comments. Raises ScenarioError with one line when it is not such a table."""
+    try:
+        with open(path, encoding="utf-8") as handle:
+            lines = [line for line in handle if line.strip() and not line.startswith("#")]
+    except (OSError, UnicodeDecodeError) as error:
+        raise scenario.ScenarioError(f"'{path}' cannot be read as text ({error})") from None
+    if len(lines) < 2:
+        raise scenario.ScenarioError(f"'{path}' holds no rows (a header and at least one row)")
+    columns = tuple(name.strip() for name in lines[0].split(","))
+    try:
+        rows = np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
+    except ValueError:
+        raise scenario.ScenarioError(f"'{path}' holds a value that is not a number") from None
+    if rows.ndim != 2 or rows.shape[1] != len(columns):
+        raise scenario.ScenarioError(
+            f"'{path}' has rows whose length differs from its {len(columns)} columns"
+        )
+    return columns, rows

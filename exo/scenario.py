@@ -14,14 +14,13 @@ Errors are :class:`ScenarioError` with one line that names the key and the allow
 import copy
 import importlib.resources
 import json
+import math
 import pathlib
 import tomllib
 from typing import Annotated, Literal
 
 import tomli_w
 from pydantic import (
-    BaseModel,
-    ConfigDict,
     Field,
     PrivateAttr,
     ValidationError,
@@ -30,19 +29,20 @@ from pydantic import (
 )  # fmt: skip
 
 from controllers import registry
+from controllers.base import Settings
 from exo.domains import DOMAINS
 from exo.hydraulics import HydraulicParameters
 from exo.references import ReferenceSettings
 
 BUILTIN_DIR = importlib.resources.files("exo") / "scenarios"
+MAX_TRACE_ROWS = 1e7  # about 1.3 GB of a single hip's trace in memory
 
 
 class ScenarioError(ValueError):
     """A scenario that cannot be used; the message is one line naming the key."""
 
 
-class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=True)
+_Section = Settings
 
 
 class NoiseSettings(_Section):
@@ -204,7 +204,8 @@ class Scenario(_Section):
         description="; ".join(f"{name}: {domain.DESCRIPTION}" for name, domain in DOMAINS.items()),
     )
     duration: float = Field(5.0, gt=0, le=3600, description="simulated time, s")
-    timestep: float = Field(1e-4, gt=0, le=1e-3, description="physics and control step, s")
+    # at 1e-6 s a 10 s delay needs 1e7 history samples, within MuJoCo's 2^24
+    timestep: float = Field(1e-4, ge=1e-6, le=1e-3, description="physics step, s")
     log_rate: float = Field(1000.0, gt=0, le=1e5, description="trace rows per second, Hz")
     seed: int = Field(0, ge=0, description="seed of the measurement noise")
     backend: Literal["auto", "native", "python"] = Field(
@@ -218,6 +219,7 @@ class Scenario(_Section):
     controller: ControllerSettings = ControllerSettings()
     metrics: MetricsSettings = MetricsSettings()
     _derived: dict = PrivateAttr(default_factory=dict)
+    _warnings: list = PrivateAttr(default_factory=list)
 
     @model_validator(mode="after")
     def _resolve(self):
@@ -259,7 +261,7 @@ class Scenario(_Section):
         for name in registry.sections():
             section = getattr(self.controller, name)
             if hasattr(section, "derive"):
-                for key in section.derive(self.sensor.delay):
+                for key in section.derive(self.sensor.delay, self._warnings.append):
                     derived[f"controller.{name}.{key}"] = getattr(section, key)
         for path, signal in (
             ("reference", reference),
@@ -273,6 +275,35 @@ class Scenario(_Section):
     def derived(self):
         """{dotted key: value} of the keys derived from others when loading."""
         return dict(self._derived)
+
+    @property
+    def warnings(self):
+        """Lines about settings that run but probably not as meant."""
+        return list(self._warnings)
+
+    @model_validator(mode="after")
+    def _feasible(self):
+        """Refuse what the run could not do as asked (after the derived keys)."""
+        step_rate = 1.0 / self.timestep
+        if self.log_rate > step_rate * (1 + 1e-9):
+            raise ValueError(
+                f"log_rate = {self.log_rate:g} Hz is above the step rate 1/timestep = "
+                f"{step_rate:g} Hz"
+            )
+        every = step_rate / self.log_rate
+        if abs(every - round(every)) > 1e-6 * every:
+            low, high = step_rate / math.ceil(every), step_rate / math.floor(every)
+            raise ValueError(
+                f"log_rate = {self.log_rate:g} Hz must divide the step rate {step_rate:g} Hz "
+                f"(e.g. {low:g} or {high:g} Hz)"
+            )
+        rows = self.duration * self.log_rate
+        if rows > MAX_TRACE_ROWS:
+            raise ValueError(
+                f"duration x log_rate = {rows:.3g} trace rows, more than {MAX_TRACE_ROWS:.0e}: "
+                "lower log_rate or duration"
+            )
+        return self
 
     def nominal_hydraulics(self):
         """The hydraulics the controller believes in."""
@@ -322,6 +353,8 @@ def builtin_names():
 def load_raw(name_or_path):
     """The raw dict of a built-in scenario name or a TOML file path."""
     path = pathlib.Path(name_or_path)
+    if path.is_dir():
+        raise ScenarioError(f"scenario '{path}' is a folder, not a .toml file")
     if not path.suffix:
         path = BUILTIN_DIR / f"{name_or_path}.toml"
         if not path.is_file():
@@ -330,9 +363,13 @@ def load_raw(name_or_path):
                 f"unknown scenario '{name_or_path}' (built-in: {known}; or a .toml file)"
             )
     try:
-        return tomllib.loads(path.read_text())
+        return tomllib.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ScenarioError(f"scenario file '{path}' does not exist") from None
+    except UnicodeDecodeError:
+        raise ScenarioError(f"scenario file '{path}' is not UTF-8 text") from None
+    except OSError as error:
+        raise ScenarioError(f"scenario file '{path}' cannot be read ({error.strerror})") from None
     except tomllib.TOMLDecodeError as error:
         raise ScenarioError(f"scenario file '{path}' is not valid TOML: {error}") from None
 

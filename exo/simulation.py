@@ -18,6 +18,31 @@ from exo.domains import parts
 from exo.loop import BEYOND_ANGLE, NOT_FINITE, RUNNING, LoopConfig, LoopState
 
 CHUNK_STEPS = 5000  # steps per call into the loop: bounds the noise buffer, keeps Ctrl-C prompt
+WARNINGS = {
+    mujoco.mjtWarning.mjWARN_INERTIA: "a body's inertia is not physical",
+    mujoco.mjtWarning.mjWARN_CONTACTFULL: "the contact buffer was full",
+    mujoco.mjtWarning.mjWARN_CNSTRFULL: "the constraint buffer was full",
+    mujoco.mjtWarning.mjWARN_BADQPOS: "a position became NaN or huge",
+    mujoco.mjtWarning.mjWARN_BADQVEL: "a velocity became NaN or huge",
+    mujoco.mjtWarning.mjWARN_BADQACC: "an acceleration became NaN or huge: unstable",
+    mujoco.mjtWarning.mjWARN_BADCTRL: "a control became NaN or huge",
+}
+
+
+def quiet_mujoco_warnings():
+    """Keep MuJoCo from writing MUJOCO_LOG.TXT into the working folder: each run reports
+    its own warnings (:attr:`Rollout.warnings`, from its data's counters) instead."""
+    mujoco.set_mju_user_warning(lambda message: None)
+
+
+def mujoco_warnings(data):
+    """One line per kind of warning MuJoCo counted on ``data``."""
+    return [
+        f"MuJoCo: {meaning} ({data.warning[int(kind)].number} times, last at index "
+        f"{data.warning[int(kind)].lastinfo})"
+        for kind, meaning in WARNINGS.items()
+        if data.warning[int(kind)].number > 0
+    ]
 
 
 @dataclasses.dataclass
@@ -32,6 +57,7 @@ class Rollout:
     steps: int
     wall_time: float  # s, stepping only
     backend: str
+    warnings: list = dataclasses.field(default_factory=list)  # MuJoCo's, one line each
 
     def column(self, name):
         """One trace column by name."""
@@ -222,6 +248,7 @@ class ClosedLoop:
             steps=self.step,
             wall_time=self.wall_time,
             backend=self.backend,
+            warnings=mujoco_warnings(self.data),
         )
 
 

@@ -10,10 +10,11 @@ keeps every run that finished.
 
 import csv
 import itertools
+import json
 import pathlib
 import sys
 
-from exo import batch, files, plots, scenario
+from exo import batch, files, plots, runs, scenario, simulation
 
 SCORES = (
     "rms_error_rad", "rms_error_deg", "max_error_deg", "max_abs_pressure_pa",
@@ -78,12 +79,56 @@ def _write_table(path, rows, keys):
         writer.writerows(row for row in rows if row is not None)
 
 
+SWEEP_OUTPUTS = ("results.csv", "sweep.json", "runs", "trajectories.png", "error_vs_*.png")
+
+
+def _previous(out, config, combos):
+    """The RunResults a resumed sweep already has, by index; refuses a folder whose sweep
+    differs from the one asked for."""
+    try:
+        stored = json.loads((out / "sweep.json").read_text())
+    except (OSError, ValueError):
+        raise scenario.ScenarioError(f"--resume: '{out}' holds no sweep (sweep.json)") from None
+    for key, value in config.items():
+        if stored.get(key) != value:
+            raise scenario.ScenarioError(
+                f"--resume: the sweep in '{out}' was run with another {key}; "
+                "use another --out, or --force to start afresh"
+            )
+    done = {}
+    table = out / "results.csv"
+    rows = list(csv.DictReader(table.open())) if table.is_file() else []
+    for row in rows:
+        index = int(row["run"])
+        folder = out / "runs" / row["run"]
+        if row["status"] == "failed":
+            done[index] = batch.RunResult(index, None, None, None, row["message"])
+            continue
+        assignments = [*config["set"], *combos[index]]
+        the_scenario = scenario.validate(scenario.apply_assignments(config["base"], assignments))
+        scores = json.loads((folder / "metrics.json").read_text())
+        rollout = None
+        if (folder / "trace.csv").is_file():
+            columns, trace = runs.read_csv(folder / "trace.csv")
+            rollout = simulation.Rollout(
+                trace, columns, (), scores["diverged"], scores["message"], 0, 0.0, "saved"
+            )
+        done[index] = batch.RunResult(index, the_scenario, scores, rollout, None)
+    return done
+
+
 def run(name, grid_texts, assignments, out, workers=None, force=False, keep_traces=False,
-        plot=False, backend="auto", progress=True):  # fmt: skip
+        plot=False, backend="auto", progress=True, resume=False):  # fmt: skip
     """Run a sweep; returns the list of RunResults. Raises ScenarioError when no run of
-    the sweep can start (an unknown scenario or key), KeyboardInterrupt when interrupted."""
+    the sweep can start (an unknown scenario or key), KeyboardInterrupt when interrupted
+    (every run finished by then is in results.csv and runs/). With ``resume`` the runs
+    results.csv already holds are kept and only the others run."""
+    workers = batch.worker_count(workers)
     grids = [parse_grid(text) for text in grid_texts]
     keys = [key for key, _ in grids]
+    if len(set(keys)) < len(keys):
+        repeated = next(key for key in keys if keys.count(key) > 1)
+        raise scenario.ScenarioError(f"--grid {repeated} is given twice; list its values once")
     raw = scenario.load_raw(name)
     combos = combinations(grids)
     scenarios = []
@@ -96,62 +141,70 @@ def run(name, grid_texts, assignments, out, workers=None, force=False, keep_trac
             scenarios.append(error)
     if all(isinstance(item, Exception) for item in scenarios):
         raise scenarios[0]
-    out = files.check_output(out, force)
-    table = pathlib.Path(out) / "results.csv"
-    rows = [None] * len(combos)
-    files.write_json(
-        pathlib.Path(out) / "sweep.json",
-        {"scenario": name, "grids": dict(grids), "set": list(assignments), "runs": len(combos)},
-    )
+    config = {"scenario": name, "base": raw, "grids": dict(grids), "set": list(assignments)}
+    with files.claim(out, force and not resume, SWEEP_OUTPUTS, keep=resume) as out:
+        done = _previous(out, config, combos) if resume else {}
+        files.write_json(out / "sweep.json", {**config, "runs": len(combos)})
+        table = out / "results.csv"
+        rows = [None] * len(combos)
+        for index, result in done.items():
+            rows[index] = _row(result, combos[index])
+        bar = _progress_bar(len(combos), len(done)) if progress else None
 
-    bar = _progress_bar(len(combos)) if progress else None
+        def finished(result):
+            with files.together():  # a finished run's folder and its row
+                rows[result.index] = _row(result, combos[result.index])
+                if result.scenario is not None and result.metrics is not None:
+                    folder = out / "runs" / f"{result.index:03d}"
+                    files.write_text(folder / "scenario.toml", scenario.to_toml(result.scenario))
+                    files.write_json(folder / "metrics.json", result.metrics)
+                    if keep_traces and result.rollout is not None:
+                        files.write_csv(
+                            folder / "trace.csv", result.rollout.columns, result.rollout.trace
+                        )
+                _write_table(table, rows, keys)
+            if bar is not None:
+                bar.update(1)
+                bar.set_postfix_str(f"last: {result.status}")
 
-    def finished(result):
-        rows[result.index] = _row(result, combos[result.index])
-        if result.scenario is not None and result.metrics is not None:
-            folder = pathlib.Path(out) / "runs" / f"{result.index:03d}"
-            files.write_text(folder / "scenario.toml", scenario.to_toml(result.scenario))
-            files.write_json(folder / "metrics.json", result.metrics)
-            if keep_traces and result.rollout is not None:
-                files.write_csv(folder / "trace.csv", result.rollout.columns, result.rollout.trace)
-        _write_table(table, rows, keys)
-        if bar is not None:
-            bar.update(1)
-            bar.set_postfix_str(f"last: {result.status}")
-
-    try:
-        results = batch.run_batch(
-            scenarios, workers=workers, backend=backend, keep_rollouts=keep_traces or plot,
-            on_result=finished,
-        )  # fmt: skip
-    finally:
-        if bar is not None:
-            bar.close()
-    if plot:
-        _plot(out, results, grids)
+        todo = [item if index not in done else None for index, item in enumerate(scenarios)]
+        try:
+            fresh = batch.run_batch(
+                todo, workers=workers, backend=backend, keep_rollouts=keep_traces or plot,
+                on_result=finished,
+            )  # fmt: skip
+        finally:
+            if bar is not None:
+                bar.close()
+        results = [done.get(index, result) for index, result in enumerate(fresh)]
+        if plot:
+            _plot(out, results, grids)
     return results
 
 
-def _progress_bar(total):
+def _progress_bar(total, done=0):
     from tqdm import tqdm
 
-    return tqdm(total=total, unit="run", file=sys.stderr, dynamic_ncols=True)
+    return tqdm(total=total, initial=done, unit="run", file=sys.stderr, dynamic_ncols=True)
 
 
 def _plot(out, results, grids):
-    """Overlaid hip trajectories, and the error against the first grid key when numeric."""
-    done = [r for r in results if r.rollout is not None]
-    if not done:
-        return
+    """Overlaid hip trajectories (of the runs whose trace is at hand), and the error
+    against the first grid key when it is numeric."""
     keys = [key for key, _ in grids]
 
     def label(result, names):
         return ", ".join(f"{name}={value_of(result.scenario, name)}" for name in names)
 
-    plots.plot_overlay(
-        [(label(r, keys), r.rollout) for r in done], pathlib.Path(out) / "trajectories.png",
-        f"hip angle across the sweep ({len(done)} runs)",
-    )  # fmt: skip
+    traced = [r for r in results if r.rollout is not None]
+    if traced:
+        plots.plot_overlay(
+            [(label(r, keys), r.rollout) for r in traced], pathlib.Path(out) / "trajectories.png",
+            f"hip angle across the sweep ({len(traced)} runs)",
+        )  # fmt: skip
+    done = [r for r in results if r.metrics is not None and r.metrics["rms_error_deg"] is not None]
+    if not done:
+        return
     try:
         xs = [float(value_of(r.scenario, keys[0])) for r in done]
     except (TypeError, ValueError):

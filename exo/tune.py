@@ -22,6 +22,7 @@ tuning and the held-out conditions) and ``summary.json``.
 
 import csv
 import dataclasses
+import json
 import math
 import pathlib
 import sys
@@ -68,6 +69,8 @@ def parse_parameter(text):
         raise scenario.ScenarioError(
             f"--param {key}: bounds must be numbers, got '{bounds}'"
         ) from None
+    if not (math.isfinite(low) and math.isfinite(high)):
+        raise scenario.ScenarioError(f"--param {key}: bounds must be finite, got '{bounds}'")
     return Parameter(key.strip(), low, high, len(parts) == 3)
 
 
@@ -105,15 +108,16 @@ def objective(scores, weights):
 
 
 def run_conditions(raws):
-    """Simulate scenario dicts one after another; their metrics, None for a failed one
-    (runs on Dask workers)."""
+    """Simulate scenario dicts one after another (on a Dask worker); for each, (metrics,
+    None), or (None, why it failed)."""
     results = []
     for raw in raws:
         try:
             the_scenario = scenario.validate(raw)
-            results.append(metrics.compute(simulation.simulate(the_scenario), the_scenario))
-        except Exception:  # noqa: BLE001 - a failed condition scores as diverged
-            results.append(None)
+            scores = metrics.compute(simulation.simulate(the_scenario), the_scenario)
+            results.append((scores, None))
+        except Exception as failure:  # noqa: BLE001 - reported, the trial is marked FAIL
+            results.append((None, batch.one_line(failure)))
     return results
 
 
@@ -124,8 +128,9 @@ class LocalPool:
         self.workers = batch.worker_count(workers)
 
     def map(self, raws):
+        """(metrics, None) or (None, why it failed) per condition."""
         results = batch.run_batch([scenario.validate(raw) for raw in raws], workers=self.workers)
-        return [r.metrics if r.error is None else None for r in results]
+        return [(r.metrics, r.error) for r in results]
 
     def close(self):
         pass
@@ -147,6 +152,8 @@ class DaskPool:
             ) from None
 
     def map(self, raws):
+        """(metrics, None) or (None, why it failed) per condition; a task that fails (a
+        lost worker) fails its share of the conditions."""
         workers = max(1, len(self.client.scheduler_info(n_workers=-1)["workers"]))
         shares = [list(range(k, len(raws), workers)) for k in range(min(workers, len(raws)))]
         futures = [
@@ -156,10 +163,11 @@ class DaskPool:
         results = [None] * len(raws)
         for share, future in zip(shares, futures, strict=True):
             try:
-                for index, scores in zip(share, future.result(), strict=True):
-                    results[index] = scores
-            except Exception:  # noqa: BLE001 - a lost worker: its conditions score as diverged
-                pass
+                outcomes = future.result()
+            except Exception as failure:  # noqa: BLE001 - a lost worker or task
+                outcomes = [(None, f"Dask task failed: {batch.one_line(failure)}")] * len(share)
+            for index, outcome in zip(share, outcomes, strict=True):
+                results[index] = outcome
         return results
 
     def close(self):
@@ -176,10 +184,15 @@ def condition_raws(base_raw, assignments, grids):
 
 
 def evaluate(pool, raws, weights, params):
-    """(trial value, per-condition metrics) of a parameter set over the condition raws."""
+    """(trial value, per-condition metrics, failure) of a parameter set over the condition
+    raws; the value is None and ``failure`` says why when a condition could not run."""
     trial_raws = [scenario.apply_assignments(raw, _assignments(params)) for raw in raws]
-    scores = pool.map(trial_raws)
-    return sum(objective(s, weights) for s in scores) / len(scores), scores
+    outcomes = pool.map(trial_raws)
+    scores = [outcome[0] for outcome in outcomes]
+    failures = [outcome[1] for outcome in outcomes if outcome[1] is not None]
+    if failures:
+        return None, scores, failures[0]
+    return sum(objective(s, weights) for s in scores) / len(scores), scores, None
 
 
 def _assignments(params):
@@ -193,22 +206,48 @@ def _default_params(base_raw, space):
     return values if inside else None
 
 
-def _study(storage_url, name, sampler_name, seed, out):
+def sampler(name, seed, completed):
+    """The Optuna sampler that asks for the trial after ``completed`` finished ones: seeded
+    from (seed, completed), so a resumed study asks what an uninterrupted one would."""
     import optuna
-    from optuna.storages import JournalStorage
-    from optuna.storages.journal import JournalFileBackend
+
+    trial_seed = seed * 1_000_003 + completed
+    if name == "cmaes":
+        return optuna.samplers.CmaEsSampler(seed=trial_seed, warn_independent_sampling=False)
+    return optuna.samplers.TPESampler(seed=trial_seed, multivariate=True)
+
+
+def _study(storage, name, signature, resume, force):
+    """The study ``name`` in ``storage``: new, or (``resume``) the stored one, which must
+    have been made with the same ``signature``; ``force`` deletes a stored one first."""
+    import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    storage = storage_url or JournalStorage(
-        JournalFileBackend(str(pathlib.Path(out) / "study.journal"))
-    )
-    if sampler_name == "cmaes":
-        sampler = optuna.samplers.CmaEsSampler(seed=seed, warn_independent_sampling=False)
-    else:
-        sampler = optuna.samplers.TPESampler(seed=seed, multivariate=True)
+    stored = name in optuna.study.get_all_study_names(storage)
+    if stored and force:
+        optuna.delete_study(study_name=name, storage=storage)
+        stored = False
+    if stored and not resume:
+        raise scenario.ScenarioError(
+            f"the storage already holds the study '{name}': pass --resume to continue it or "
+            "--force to start anew"
+        )
+    if resume and not stored:
+        raise scenario.ScenarioError(f"--resume: no study '{name}' to continue")
     study = optuna.create_study(
-        study_name=name, storage=storage, sampler=sampler, direction="minimize", load_if_exists=True
+        study_name=name, storage=storage, direction="minimize", load_if_exists=True
     )
+    signature = json.loads(json.dumps(signature))
+    if stored:
+        made_with = study.user_attrs.get("signature", {})
+        for key, value in signature.items():
+            if made_with.get(key) != value:
+                raise scenario.ScenarioError(
+                    f"--resume: the stored study '{name}' was made with another {key}; use "
+                    "another --out or --storage, or --force to start anew"
+                )
+    else:
+        study.set_user_attr("signature", signature)
     for stale in study.get_trials(states=(optuna.trial.TrialState.RUNNING,)):
         study.tell(stale.number, state=optuna.trial.TrialState.FAIL)  # interrupted earlier
     return study
@@ -256,45 +295,73 @@ def _write_outputs(out, study, space, base_raw, assignments, labels, description
     return best
 
 
+TUNE_OUTPUTS = ("best.toml", "trials.csv", "history.png", "comparison.png", "summary.json",
+                "study.journal*")  # fmt: skip
+
+
 def run(name, trials, out, assignments=(), params=(), conditions=DEFAULT_CONDITIONS,
         holdout=DEFAULT_HOLDOUT, weights=None, workers=None, dask=None, seed=0,
         sampler="tpe", storage=None, resume=False, force=False, progress=True):  # fmt: skip
     """Tune; returns the summary dict. See the module docstring."""
     weights = {**DEFAULT_WEIGHTS, **(weights or {})}
     base_raw = scenario.load_raw(name)
-    scenario.validate(scenario.apply_assignments(base_raw, list(assignments)))
-    space = search_space(params, scenario.apply_assignments(base_raw, list(assignments)))
+    tuned_raw = scenario.apply_assignments(base_raw, list(assignments))
+    scenario.validate(tuned_raw)
+    space = search_space(params, tuned_raw)
     raws, labels = condition_raws(base_raw, assignments, conditions)
     holdout_raws, holdout_labels = (
         condition_raws(base_raw, assignments, holdout) if holdout else ([], [])
     )
-    out = pathlib.Path(out)
-    journal = out / "study.journal"
-    fresh = not (resume and journal.exists())
-    if fresh:
-        files.check_output(out, force)
     description = scenario.validate(base_raw).description
-
+    signature = {
+        "scenario": tuned_raw, "conditions": list(conditions), "search space": [
+            [p.key, p.low, p.high, p.log] for p in space], "objective": weights,
+        "sampler": sampler, "seed": seed,
+    }  # fmt: skip
     pool = DaskPool(dask) if dask else LocalPool(workers)
     try:
-        if fresh and journal.exists():
-            journal.unlink()
-        out.mkdir(parents=True, exist_ok=True)
-        study = _study(storage, f"exo-tune-{name}", sampler, seed, out)
-        import optuna
+        with files.claim(out, force, TUNE_OUTPUTS, keep=resume) as out:
+            from optuna.storages import JournalStorage
+            from optuna.storages.journal import JournalFileBackend
 
-        done = len([t for t in study.get_trials() if t.state == optuna.trial.TrialState.COMPLETE])
-        defaults = _default_params(scenario.apply_assignments(base_raw, list(assignments)), space)
-        if defaults is not None and not study.trials:
-            study.enqueue_trial(defaults)
-        bar = _progress_bar(trials, done) if progress else None
-        distributions = _distributions(space)
-        started = time.perf_counter()
-        new = 0
-        try:
-            while done < trials:
-                trial = study.ask(distributions)
-                value, scores = evaluate(pool, raws, weights, trial.params)
+            journal = out / "study.journal"
+            if resume and storage is None and not journal.is_file():
+                raise scenario.ScenarioError(f"--resume: '{out}' holds no study to continue")
+            url = storage or JournalStorage(JournalFileBackend(str(journal)))
+            study = _study(url, f"exo-tune-{name}", signature, resume, force)
+            return _optimise(
+                study, pool, trials, out, space, raws, labels, holdout_raws, holdout_labels,
+                weights, base_raw, assignments, description, seed, sampler, dask, progress,
+            )  # fmt: skip
+    finally:
+        pool.close()
+
+
+def _optimise(study, pool, trials, out, space, raws, labels, holdout_raws, holdout_labels,
+              weights, base_raw, assignments, description, seed, sampler_name, dask,
+              progress):  # fmt: skip
+    import optuna
+
+    complete = optuna.trial.TrialState.COMPLETE
+    done = len(study.get_trials(states=(complete,)))
+    defaults = _default_params(scenario.apply_assignments(base_raw, list(assignments)), space)
+    if defaults is not None and not study.trials:
+        study.enqueue_trial(defaults)
+    bar = _progress_bar(trials, done) if progress else None
+    distributions = _distributions(space)
+    started = time.perf_counter()
+    new = 0
+    try:
+        while done < trials:
+            study.sampler = sampler(sampler_name, seed, done)
+            trial = study.ask(distributions)
+            value, scores, failure = evaluate(pool, raws, weights, trial.params)
+            with files.together():  # the trial told and the outputs written
+                if failure is not None:
+                    study.tell(trial, state=optuna.trial.TrialState.FAIL)
+                    print(f"exo: trial {trial.number} failed ({failure}); marked FAIL, not "
+                          "given to the sampler", file=sys.stderr)  # fmt: skip
+                    continue
                 trial.set_user_attr(
                     "rms_deg", [None if s is None else s["rms_error_deg"] for s in scores]
                 )
@@ -302,33 +369,30 @@ def run(name, trials, out, assignments=(), params=(), conditions=DEFAULT_CONDITI
                 done += 1
                 new += 1
                 _write_outputs(out, study, space, base_raw, assignments, labels, description)
-                if bar is not None:
-                    bar.update(1)
-                    bar.set_postfix_str(f"best {study.best_value:.4g}")
-        finally:
             if bar is not None:
-                bar.close()
-        elapsed = time.perf_counter() - started
-        best = _write_outputs(out, study, space, base_raw, assignments, labels, description)
-        from exo import plots
-
-        plots.plot_history(
-            [t.value for t in study.get_trials() if t.state == optuna.trial.TrialState.COMPLETE],
-            out / "history.png",
-        )
-        summary = _compare(
-            pool, out, raws, labels, holdout_raws, holdout_labels, weights, best, defaults
-        )
-        summary.update(
-            trials=done, new_trials=new, trials_per_second=new / elapsed if new else None,
-            best_params=best.params, seed=seed, sampler=sampler,
-            executor=f"dask {dask}" if dask else f"local, {pool.workers} workers",
-            weights=weights,
-        )  # fmt: skip
-        files.write_json(out / "summary.json", summary)
-        return summary
+                bar.update(1)
+                bar.set_postfix_str(f"best {study.best_value:.4g}")
     finally:
-        pool.close()
+        if bar is not None:
+            bar.close()
+    elapsed = time.perf_counter() - started
+    best = _write_outputs(out, study, space, base_raw, assignments, labels, description)
+    if best is None:
+        raise scenario.ScenarioError("no trial of the study completed: every one failed")
+    from exo import plots
+
+    plots.plot_history([t.value for t in study.get_trials(states=(complete,))], out / "history.png")
+    summary = _compare(
+        pool, out, raws, labels, holdout_raws, holdout_labels, weights, best, defaults
+    )
+    summary.update(
+        trials=done, new_trials=new, trials_per_second=new / elapsed if new else None,
+        best_params=best.params, seed=seed, sampler=sampler_name,
+        executor=f"dask {dask}" if dask else f"local, {pool.workers} workers",
+        weights=weights,
+    )  # fmt: skip
+    files.write_json(out / "summary.json", summary)
+    return summary
 
 
 def _compare(pool, out, raws, labels, holdout_raws, holdout_labels, weights, best, defaults):

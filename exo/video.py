@@ -30,6 +30,15 @@ class RenderingError(RuntimeError):
     """No offscreen OpenGL context could be made."""
 
 
+def check_camera(model, name):
+    """Refuse a camera the model does not have, naming the ones it has."""
+    names = [model.camera(i).name for i in range(model.ncam)]
+    if name not in names:
+        from exo.scenario import ScenarioError
+
+        raise ScenarioError(f"--camera '{name}': no such camera (the model has {', '.join(names)})")
+
+
 def frame_times(duration, fps):
     """t = k/fps for every frame whose time lies within [0, duration)."""
     count = int(math.floor(duration * fps + 1e-9))

@@ -151,3 +151,35 @@ def test_an_invalid_search_space_exits_2_in_one_line(tmp_path, param, named):
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and named in lines[0], result.stderr
     assert not (tmp_path / "t").exists()
+
+
+def test_a_trial_whose_dask_task_fails_is_marked_fail_and_the_study_goes_on(tmp_path):
+    """A worker killed under its task (and no retries allowed) fails the trial: FAIL in the
+    study, said on stderr, and not given to the sampler as a score."""
+    import dask
+    from distributed import LocalCluster
+
+    out = tmp_path / "study"
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}), LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+        dashboard_address=None,
+    ) as cluster:  # fmt: skip
+        command = [
+            sys.executable, "-m", "exo", "tune", "hip-gait", "--trials", "2", "--dask",
+            cluster.scheduler_address, *SMALL, "--set", "duration=12", "--out", str(out),
+        ]  # fmt: skip
+        process = subprocess.Popen(command, stderr=subprocess.PIPE, text=True)
+        deadline = time.monotonic() + 180
+        while time.monotonic() < deadline:
+            tasks = list(cluster.scheduler.tasks.values())
+            if any(task.state == "processing" for task in tasks):
+                break
+            time.sleep(0.05)
+        time.sleep(0.5)  # the task is under way on the worker
+        os.kill(next(iter(cluster.workers.values())).pid, signal.SIGKILL)
+        _, stderr = process.communicate(timeout=300)
+    assert process.returncode == 0, stderr
+    assert "trial 0 failed" in stderr and "marked FAIL" in stderr
+    table = trials(out / "trials.csv")
+    assert [row["state"] for row in table] == ["FAIL", "COMPLETE", "COMPLETE"]
+    assert table[0]["value"] == ""
