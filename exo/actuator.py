@@ -146,17 +146,29 @@ def write_rates(act, act_dot, adr, n, stroke, chamber_2, pressure, prm):
     return rate
 
 
+@kernel
+def hydraulic_rates(valve_current, act, act_dot, adr, n, hip_angle, hip_velocity, prm):
+    """Advance one servo (:func:`servo_update`, :func:`write_rates`); returns the load
+    pressure's rate. An actuator without hydraulic parameters (a model compiled from a
+    spec the project did not configure, such as the load model's) has no dynamics."""
+    if prm[TIMESTEP] <= 0.0:
+        for k in range(n):
+            act_dot[adr + k] = 0.0
+        return 0.0
+    stroke, chamber_2, pressure = servo_update(
+        valve_current, act, adr, n, hip_angle, hip_velocity, prm
+    )
+    return write_rates(act, act_dot, adr, n, stroke, chamber_2, pressure, prm)
+
+
 def python_act_dyn(m, d, i):
     """mjcb_act_dyn in Python: the readable reference of the native callback."""
     low, high = m.actuator_ctrlrange[i]
     valve_current = min(max(d.ctrl[i], low), high)
-    adr = m.actuator_actadr[i]
-    n = m.actuator_actnum[i]
-    prm = m.actuator_user[i]
-    stroke, chamber_2, pressure = servo_update(
-        valve_current, d.act, adr, n, d.actuator_length[i], d.actuator_velocity[i], prm
-    )
-    return write_rates(d.act, d.act_dot, adr, n, stroke, chamber_2, pressure, prm)
+    return hydraulic_rates(
+        valve_current, d.act, d.act_dot, m.actuator_actadr[i], m.actuator_actnum[i],
+        d.actuator_length[i], d.actuator_velocity[i], m.actuator_user[i],
+    )  # fmt: skip
 
 
 class _Callback:

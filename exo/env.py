@@ -109,8 +109,10 @@ class Physics(dm_mujoco.Physics):
 
     def references(self):
         """float64[hips, 2]: each hip's reference angle (rad) and velocity (rad/s) now."""
-        reference, _ = leg_reference(self._runner.cfg.reference, self.data.time)
-        return np.tile(np.array(reference[:2]), (self.hips, 1))
+        reference = self._runner.cfg.reference
+        return np.array(
+            [leg_reference(reference, hip, self.data.time)[0][:2] for hip in range(self.hips)]
+        )
 
 
 class HipTracking(base.Task):

@@ -198,9 +198,10 @@ def ramp_terms(gait, t):
 
 
 @kernel
-def shaped(gait, joint, series, ramp):
-    """A joint's periodic series scaled about its mean and ramped in from its start at rest
-    (the hip moment unscaled, ramped in from nothing)."""
+def shaped(gait, joint, series, ramp, start):
+    """A joint's periodic series scaled about its mean and ramped in from ``start`` (its
+    unscaled value where the leg starts) at rest; the hip moment unscaled, ramped in from
+    nothing."""
     g, g1, g2, g3 = series
     if joint == HIP_MOMENT:
         start = 0.0
@@ -208,7 +209,7 @@ def shaped(gait, joint, series, ramp):
         mean = gait.coefficients[joint, 0, 0]
         scale = gait.amplitude_scale
         g, g1, g2, g3 = mean + scale * (g - mean), scale * g1, scale * g2, scale * g3
-        start = mean + scale * (gait.starts[joint] - mean)
+        start = mean + scale * (start - mean)
     s, s1, s2, s3 = ramp
     if s == 1.0 and s1 == 0.0 and s2 == 0.0 and s3 == 0.0:
         return g, g1, g2, g3
@@ -229,21 +230,40 @@ def joint_reference(gait, joint, t):
             return 0.0, 0.0, 0.0, 0.0
         return sit_to_stand(gait.sit_angles[joint], gait.stride_time, t)
     omega = 2.0 * math.pi / gait.stride_time
-    return shaped(gait, joint, fourier(gait.coefficients, joint, omega, t), ramp_terms(gait, t))
+    series = fourier(gait.coefficients, joint, omega, t)
+    return shaped(gait, joint, series, ramp_terms(gait, t), gait.starts[joint])
 
 
 @kernel
-def leg_references(gait, t):
-    """The hip's, the knee's and the ankle's (q, q', q'', q''') at time t (s), their
-    periodic series evaluated together."""
+def leg_references(gait, t, lag, starts):
+    """The hip's, the knee's and the ankle's (q, q', q'', q''') at time t (s) of a leg whose
+    gait runs ``lag`` s behind, ramped in from ``starts`` (its series at t = 0, unscaled);
+    the periodic series are evaluated together."""
     if gait.kind == SIT_TO_STAND:
         return (
-            joint_reference(gait, HIP, t), joint_reference(gait, KNEE, t),
-            joint_reference(gait, ANKLE, t),
+            joint_reference(gait, HIP, t - lag), joint_reference(gait, KNEE, t - lag),
+            joint_reference(gait, ANKLE, t - lag),
         )  # fmt: skip
-    hip, knee, ankle = fourier_leg(gait.coefficients, 2.0 * math.pi / gait.stride_time, t)
+    omega = 2.0 * math.pi / gait.stride_time
+    hip, knee, ankle = fourier_leg(gait.coefficients, omega, t - lag)
     ramp = ramp_terms(gait, t)
     return (
-        shaped(gait, HIP, hip, ramp), shaped(gait, KNEE, knee, ramp),
-        shaped(gait, ANKLE, ankle, ramp),
+        shaped(gait, HIP, hip, ramp, starts[HIP]), shaped(gait, KNEE, knee, ramp, starts[KNEE]),
+        shaped(gait, ANKLE, ankle, ramp, starts[ANKLE]),
     )  # fmt: skip
+
+
+@kernel
+def hip_moment(gait, t, lag):
+    """The normative hip moment (N m/kg, flexion positive) at t of a leg ``lag`` s behind,
+    ramped in from nothing."""
+    if gait.kind == SIT_TO_STAND:
+        return 0.0
+    series = fourier(gait.coefficients, HIP_MOMENT, 2.0 * math.pi / gait.stride_time, t - lag)
+    return shaped(gait, HIP_MOMENT, series, ramp_terms(gait, t), 0.0)[0]
+
+
+def series_at(coefficients, stride_time, t):
+    """float64[4]: every series' value at time t (s) of the periodic gait, unscaled."""
+    omega = 2.0 * math.pi / stride_time
+    return np.array([fourier(coefficients, joint, omega, t)[0] for joint in range(4)])

@@ -68,7 +68,7 @@ def scale(spec, subject, leg_mass_scale, exo, wearer, prefix=""):
         body("exo_link"), exo.link_mass, [0, 0, -LINK_COM * thigh.length],
         [link_inertia, link_inertia, 1e-4 * max(exo.link_mass, 1e-3)],
     )  # fmt: skip
-    geom("exo_link").pos = [0, 0, -LINK_COM * thigh.length]
+    geom("exo_link").pos[2] = -LINK_COM * thigh.length
     geom("exo_link").size[2] = 0.5 * link_length
     cuff_radius = CUFF_RADIUS * k
     body("exo_cuff").pos = [0, 0, -CUFF_POSITION * thigh.length]

@@ -24,7 +24,7 @@ import mujoco
 
 from controllers import registry
 from controllers.kernel import kernel
-from exo.gait import HIP_MOMENT, KNEE, joint_reference
+from exo.gait import KNEE, hip_moment
 from exo.references import Reference, leg_reference
 
 RUNNING, NOT_FINITE, BEYOND_ANGLE = 0, 1, 2  # loop status; the last two: diverged
@@ -215,7 +215,7 @@ def run_steps(
     for k in range(steps):
         physics_step1(model, data)
         for hip in range(layout.hips):
-            reference, pose = leg_reference(cfg.reference, t)
+            reference, pose = leg_reference(cfg.reference, hip, t)
             if cfg.reference.periodic:
                 for servo in range(layout.servos):
                     if index[SERVO_HIP, servo] == hip:
@@ -225,7 +225,7 @@ def run_steps(
                         last[first_servo + SERVO_COLUMNS * servo + 1] = pose[offset]
                 for wearer in range(layout.wearers):
                     if index[WEARER_HIP, wearer] == hip:
-                        moment = joint_reference(cfg.reference.gait, HIP_MOMENT, t)[0]
+                        moment = hip_moment(cfg.reference.gait, t, cfg.reference.lags[hip])
                         ctrl[index[WEARER_CTRL, wearer]] = layout.wearer_gain * moment
                         last[hip_column(hip, WEARER_TORQUE)] = layout.wearer_gain * moment
             if to_control != 0:

@@ -154,13 +154,10 @@ if numba is not None:
         n = _i32_field(m, _ACTNUM)[i]
         act = _f64_field(d, _ACT)
         prm = numba.carray(_f64_field(m, _USER), (_NUSER * (i + 1),))[_NUSER * i :]
-        stroke, chamber_2, pressure = actuator.servo_update(
-            valve_current, act, adr, n, _f64_field(d, _LENGTH)[i], _f64_field(d, _VELOCITY)[i],
-            prm,
+        return actuator.hydraulic_rates(
+            valve_current, act, _f64_field(d, _ACT_DOT), adr, n, _f64_field(d, _LENGTH)[i],
+            _f64_field(d, _VELOCITY)[i], prm,
         )  # fmt: skip
-        return actuator.write_rates(
-            act, _f64_field(d, _ACT_DOT), adr, n, stroke, chamber_2, pressure, prm
-        )
 
     @overload(loop.physics_step1)
     def _physics_step1(model, data):

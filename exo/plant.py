@@ -1,8 +1,10 @@
 """Compiled models of a scenario's plant and of what its controller believes, cached.
 
 A compiled plant depends on every setting but the controller's, the reference's, the
-scoring's and the run's own (duration, log rate, seed, backend, description): the cache
-key is all the others, so a new plant section can never reuse a stale model. The
+scoring's and the run's own (duration, log rate, seed, backend, description), less the
+sections a domain's plant reads (its ``PLANT_READS``: the treadmill's belt is matched to the
+gait): the cache key is all the others, so a new plant section can never reuse a stale
+model. The
 controller's nominal load is keyed the same way, with the controller's beliefs added.
 """
 
@@ -23,7 +25,8 @@ def domain(scenario):
 
 
 def _physics(scenario):
-    return scenario.model_dump(mode="json", exclude=CONTROL_SIDE)
+    reads = set(getattr(domain(scenario), "PLANT_READS", ()))
+    return scenario.model_dump(mode="json", exclude=CONTROL_SIDE - reads)
 
 
 @functools.lru_cache(maxsize=32)

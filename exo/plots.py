@@ -8,7 +8,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from exo import files  # noqa: E402
+from exo import files, metrics  # noqa: E402
 
 DPI = 110
 TITLE_CHARACTERS = 95  # per line of a 9-point title on an 8-inch figure
@@ -28,30 +28,56 @@ def _save(figure, path):
 
 def plot_rollout(rollout, scenario, path, title=None):
     """Hip angle with reference, estimate and late measurement; tracking error; load
-    pressure against the supply limits; valve current against its saturation."""
+    pressure against the supply limits; valve current against its saturation. With several
+    hips, each hip's angle, error, pressure and current; with ground reactions in the trace
+    (the treadmill), a panel of the feet's vertical forces."""
     t = rollout.column("t")
     hydraulics = scenario.plant.hydraulics
-    figure, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
-    angle, error, pressure, current = axes
+    suffixes = metrics.hip_suffixes(rollout)
+    forces = [name for name in rollout.columns if name.startswith("grf_") and "_x_" not in name]
+    figure, axes = plt.subplots(4 + bool(forces), 1, figsize=(8, 9 + 2 * bool(forces)), sharex=True)
+    angle, error, pressure, current = axes[:4]
     degrees = 180 / math.pi
-    angle.plot(t, rollout.column("theta_ref") * degrees, "k--", lw=1.2, label="reference")
-    angle.plot(t, rollout.column("theta") * degrees, "C0", lw=1.5, label="hip angle")
-    angle.plot(t, rollout.column("theta_hat") * degrees, "C1", lw=1, label="estimate")
-    angle.plot(t, rollout.column("theta_measured") * degrees, "C2:", lw=1, label="measured (late)")
+    single = len(suffixes) == 1
+    for k, suffix in enumerate(suffixes):
+        side = suffix.strip("_")
+        colour = f"C{k}"
+        angle.plot(t, rollout.column("theta_ref" + suffix) * degrees, "--", color="k" if single
+                   else colour, lw=1.2 if single else 0.9, alpha=1 if single else 0.6,
+                   label="reference" if single else f"reference {side}")  # fmt: skip
+        angle.plot(t, rollout.column("theta" + suffix) * degrees, color=colour, lw=1.5,
+                   label="hip angle" if single else f"{side} hip")  # fmt: skip
+        if single:
+            angle.plot(t, rollout.column("theta_hat") * degrees, "C1", lw=1, label="estimate")
+            angle.plot(t, rollout.column("theta_measured") * degrees, "C2:", lw=1,
+                       label="measured (late)")  # fmt: skip
+        label = None if single else side
+        theta_error = rollout.column("theta" + suffix) - rollout.column("theta_ref" + suffix)
+        error.plot(t, theta_error * degrees, "C3" if single else colour, lw=1, label=label)
+        pressure.plot(t, rollout.column("pressure" + suffix) / 1e6, "C4" if single else colour,
+                      lw=1, label=label)  # fmt: skip
+        current.plot(t, rollout.column("valve_current" + suffix), "C5" if single else colour,
+                     lw=1, label=label)  # fmt: skip
     angle.set_ylabel("angle (deg)")
     angle.legend(loc="upper right", fontsize=8, ncol=2)
-    error.plot(t, (rollout.column("theta") - rollout.column("theta_ref")) * degrees, "C3", lw=1)
     error.axvline(scenario.metrics.start, color="0.6", lw=0.8, ls=":")
     error.set_ylabel("error (deg)")
-    pressure.plot(t, rollout.column("pressure") / 1e6, "C4", lw=1)
     for limit in (hydraulics.supply_pressure, hydraulics.min_pressure):
         pressure.axhline(limit / 1e6, color="0.4", lw=0.8, ls="--")
     pressure.set_ylabel("load pressure (MPa)")
-    current.plot(t, rollout.column("valve_current"), "C5", lw=1)
     for limit in (hydraulics.max_valve_current, -hydraulics.max_valve_current):
         current.axhline(limit, color="0.4", lw=0.8, ls="--")
     current.set_ylabel("valve current (V)")
-    current.set_xlabel("time (s)")
+    if not single:
+        for axis in (error, pressure, current):
+            axis.legend(loc="upper right", fontsize=8, ncol=2)
+    if forces:
+        ground = axes[4]
+        for k, name in enumerate(forces):
+            ground.plot(t, rollout.column(name), f"C{k}", lw=1, label=name.split("_")[-1])
+        ground.set_ylabel("vertical ground\nreaction (N)")
+        ground.legend(loc="upper right", fontsize=8, ncol=2)
+    axes[-1].set_xlabel("time (s)")
     _title(angle, title or scenario.description)
     for axis in axes:
         axis.grid(alpha=0.3)

@@ -50,11 +50,14 @@ class ReferenceSettings(SignalSettings):
 
 
 class Reference(NamedTuple):
-    """A hip reference: ``gait``'s when ``periodic``, else ``signal``'s."""
+    """A hip reference: ``gait``'s when ``periodic``, else ``signal``'s; each leg's gait
+    runs its ``lags`` behind (both legs of a walker half a stride apart)."""
 
     periodic: bool
     signal: Signal  # rad
     gait: GaitReference  # hip, knee, ankle (rad) and the wearer's hip moment (N m/kg)
+    lags: object  # float64[H]: s, each hip's leg
+    starts: object  # float64[H, 4]: each leg's series at t = 0, unscaled, for the ramp-in
 
 
 def gait_reference(settings, kind):
@@ -71,28 +74,42 @@ def gait_reference(settings, kind):
     )
 
 
-def reference(settings):
-    """The Reference of resolved ReferenceSettings."""
+def reference(settings, lags=(0.0,), coefficients=None):
+    """The Reference of resolved ReferenceSettings for legs ``lags`` s behind (one per hip);
+    ``coefficients`` replace the normative gait's series (a domain's own gait)."""
+    lags = np.array(lags, dtype=float)
     if settings.kind in PERIODIC_KINDS:
-        return Reference(True, IDLE_SIGNAL, gait_reference(settings, PERIODIC_KINDS[settings.kind]))
+        periodic = gait_reference(settings, PERIODIC_KINDS[settings.kind])
+        if coefficients is not None:
+            periodic = periodic._replace(
+                coefficients=coefficients, starts=gait.series_starts(coefficients)
+            )
+        starts = np.array(
+            [gait.series_at(periodic.coefficients, settings.stride_time, -lag) for lag in lags]
+        )
+        return Reference(True, IDLE_SIGNAL, periodic, lags, starts)
     # a signal: the gait is there for its type only, never evaluated
-    return Reference(False, signal(settings), gait_reference(settings, gait.GAIT))
+    idle = gait_reference(settings, gait.GAIT)
+    return Reference(False, signal(settings), idle, lags, np.zeros((lags.size, 4)))
 
 
 @kernel
-def leg_reference(reference, t):
+def leg_reference(reference, hip, t):
     """(hip reference and three derivatives), (knee, knee', knee'', ankle, ankle', ankle'')
-    at t (s): angles in rad. A signal leaves the knee and ankle at rest."""
+    of the leg of ``hip`` at t (s): angles in rad. A signal leaves the knee and ankle at
+    rest."""
     if not reference.periodic:
         return evaluate(reference.signal, t), (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    hip, knee, ankle = leg_references(reference.gait, t)
-    return hip, (knee[0], knee[1], knee[2], ankle[0], ankle[1], ankle[2])
+    hip_ref, knee, ankle = leg_references(
+        reference.gait, t, reference.lags[hip], reference.starts[hip]
+    )
+    return hip_ref, (knee[0], knee[1], knee[2], ankle[0], ankle[1], ankle[2])
 
 
-def initial_pose(reference):
-    """(hip, knee, ankle) at t = 0, rad: the periodic task's first pose, or standing (a
-    signal, a step at t = 0 included, starts from rest at zero)."""
+def initial_pose(reference, hip):
+    """(hip, knee, ankle) of the leg of ``hip`` at t = 0, rad: the periodic task's first pose,
+    or standing (a signal, a step at t = 0 included, starts from rest at zero)."""
     if not reference.periodic:
         return 0.0, 0.0, 0.0
-    (hip, _, _, _), (knee, _, _, ankle, _, _) = leg_reference(reference, 0.0)
-    return hip, knee, ankle
+    (angle, _, _, _), (knee, _, _, ankle, _, _) = leg_reference(reference, hip, 0.0)
+    return angle, knee, ankle

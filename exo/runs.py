@@ -78,9 +78,9 @@ def read(directory):
         raise scenario.ScenarioError(f"'{directory}' is not a run folder (no trace.csv)")
     the_scenario = scenario.load(str(directory / "scenario.toml"))
     columns, trace = read_csv(path)
-    for needed in ("t", "theta", "theta_ref"):
-        if needed not in columns:
-            raise scenario.ScenarioError(f"trace '{path}' has no column '{needed}'")
+    if "t" not in columns or not any(name.startswith("theta_ref") for name in columns):
+        missing = "t" if "t" not in columns else "theta_ref"
+        raise scenario.ScenarioError(f"trace '{path}' has no column '{missing}'")
     return the_scenario, trace, columns
 
 

@@ -91,6 +91,23 @@ class WearerSettings(_Section):
     )
     knee_stiffness: float = Field(1e4, gt=0, le=1e6, description="knee servo stiffness, N m/rad")
     ankle_stiffness: float = Field(2e3, gt=0, le=1e6, description="ankle servo stiffness, N m/rad")
+    body_weight_support: float = Field(
+        0.3, ge=0, le=1,
+        description="treadmill: the harness's upward pull, x the wearer's body weight",
+    )  # fmt: skip
+
+
+class TreadmillSettings(_Section):
+    """The treadmill domain's belt and harness."""
+
+    speed: float | None = Field(
+        None, ge=0, le=5,
+        description="belt speed, m/s; default: matched to the stance foot's (no sliding)",
+    )  # fmt: skip
+    harness_stiffness: float = Field(
+        0.0, ge=0, le=1e5, description="harness cable stiffness, N/m; 0 = an ideal unloading"
+    )
+    harness_damping: float = Field(0.0, ge=0, le=1e4, description="harness cable damping, N s/m")
 
 
 def _believed(settings, what):
@@ -215,6 +232,7 @@ class Scenario(_Section):
     wearer: WearerSettings = WearerSettings()
     plant: PlantSettings = PlantSettings()
     sensor: SensorSettings = SensorSettings()
+    treadmill: TreadmillSettings = TreadmillSettings()
     reference: ReferenceSettings = ReferenceSettings()
     controller: ControllerSettings = ControllerSettings()
     metrics: MetricsSettings = MetricsSettings()

@@ -84,7 +84,7 @@ def loop_config(scenario, model, controllers=None):
         )
     return LoopConfig(
         controllers=controllers,
-        reference=references.reference(scenario.reference),
+        reference=domain.reference(scenario),
         layout=parts.layout(model, domain.model_parts(scenario), domain.wearer_gain(scenario)),
         timestep=scenario.timestep,
         control_every=round(scenario.controller.period / scenario.timestep),
@@ -94,20 +94,26 @@ def loop_config(scenario, model, controllers=None):
 
 
 def initial_state(model, data, scenario, cfg, pressure=None):
-    """Put the plant at rest at the reference's first pose (``plant.initial_angle``
-    overriding the hips'), each load pressure holding its leg against gravity unless
+    """Put the plant at rest at the reference's first pose of every leg
+    (``plant.initial_angle`` overriding the hips'), placed by its domain (a walker's
+    pelvis set down on the belt), each load pressure holding its leg against gravity unless
     ``pressure`` (Pa) is given; the sensor histories agree with that rest. Returns the
     (hip angles rad, pressures Pa) of every hip."""
     layout = cfg.layout
     mujoco.mj_resetData(model, data)
-    hip, knee, ankle = references.initial_pose(cfg.reference)
-    if scenario.plant.initial_angle is not None:
-        hip = scenario.plant.initial_angle
-    joints = layout.entries(loop.SERVO_JOINT)
-    angles = np.where(joints == gait.KNEE, knee, ankle)
-    data.qpos[layout.entries(loop.SERVO_QPOS)] = angles
-    data.ctrl[layout.entries(loop.SERVO_CTRL)] = angles
-    data.qpos[layout.entries(loop.HIP_QPOS)] = hip
+    angles = np.zeros(layout.hips)
+    for h in range(layout.hips):
+        angle, knee, ankle = references.initial_pose(cfg.reference, h)
+        if scenario.plant.initial_angle is not None:
+            angle = scenario.plant.initial_angle
+        angles[h] = angle
+        data.qpos[layout.index[loop.HIP_QPOS, h]] = angle
+        for servo in range(layout.servos):
+            if layout.index[loop.SERVO_HIP, servo] == h:
+                joint = knee if layout.index[loop.SERVO_JOINT, servo] == gait.KNEE else ankle
+                data.qpos[layout.index[loop.SERVO_QPOS, servo]] = joint
+                data.ctrl[layout.index[loop.SERVO_CTRL, servo]] = joint
+    plant.domain(scenario).place(model, data)
     displacement = layout.entries(loop.DISPLACEMENT, values=True)
     if pressure is None:
         mujoco.mj_forward(model, data)
@@ -122,7 +128,7 @@ def initial_state(model, data, scenario, cfg, pressure=None):
     mujoco.mj_forward(model, data)
     rest = {}
     for h in range(layout.hips):
-        rest[layout.index[loop.ANGLE_SENSOR, h]] = hip
+        rest[layout.index[loop.ANGLE_SENSOR, h]] = angles[h]
         rest[layout.index[loop.VELOCITY_SENSOR, h]] = 0.0
         rest[layout.index[loop.TORQUE_SENSOR, h]] = pressures[h] * displacement[h]
     for sensor in range(model.nsensor):
@@ -130,7 +136,7 @@ def initial_state(model, data, scenario, cfg, pressure=None):
         if nsample > 0:
             value = rest[int(model.sensor_adr[sensor])]
             mujoco.mj_initSensorHistory(model, data, sensor, None, np.full(nsample, value), 0.0)
-    return np.full(layout.hips, hip), pressures
+    return angles, pressures
 
 
 def choose_backend(requested):

@@ -76,19 +76,54 @@ def _overlay(image, lines):
 
 
 class _Poser:
-    """Puts the model's posed joints at given angles and places bodies, cameras and lights."""
+    """Puts the model's posed joints at given values (less each joint's offset: a height
+    logged for a slide joint) and places bodies, cameras and lights; ``animate`` moves
+    what else the domain moves at time t."""
 
-    def __init__(self, model, joints):
+    def __init__(self, model, joints, offsets, animate):
         self.model = model
         self.data = mujoco.MjData(model)
         self.qpos = [model.joint(name).qposadr[0] for name in joints]
+        self.offsets = [offsets.get(name, 0.0) for name in joints]
+        self.animate = animate
 
-    def pose(self, angles):
-        for adr, angle in zip(self.qpos, angles, strict=True):
-            self.data.qpos[adr] = angle
+    def pose(self, values, t):
+        for adr, value, offset in zip(self.qpos, values, self.offsets, strict=True):
+            self.data.qpos[adr] = value - offset
+        self.animate(self.model, self.data, t)
         mujoco.mj_kinematics(self.model, self.data)
         mujoco.mj_camlight(self.model, self.data)  # cameras and lights follow the bodies
         return self.data
+
+
+def _overlay_lines(scenario, trace, columns):
+    """Functions of a trace row giving the overlay's lines after the time: each hip's error
+    and load pressure, and the feet's vertical ground reactions where the trace has them."""
+
+    def column(name):
+        return trace[:, columns.index(name)]
+
+    suffixes = [name[len("theta_ref") :] for name in columns if name.startswith("theta_ref")]
+    lines = []
+    for suffix in suffixes:
+        error = np.degrees(column("theta" + suffix) - column("theta_ref" + suffix))
+        pressure = column("pressure" + suffix) / 1e6
+        side = f"{suffix.strip('_')} " if suffix else ""
+        lines.append(lambda row, e=error, p=pressure, s=side: (
+            f"{s}error {e[row]:+6.2f} deg    P_L {p[row]:5.2f} MPa"))  # fmt: skip
+    forces = [name for name in columns if name.startswith("grf_") and "_x_" not in name]
+    if forces:
+        values = [column(name) for name in forces]
+        sides = [name.split("_")[-1] for name in forces]
+        lines.append(
+            lambda row: (
+                "GRF "
+                + "  ".join(
+                    f"{side} {value[row]:4.0f} N" for side, value in zip(sides, values, strict=True)
+                )
+            )
+        )
+    return lines
 
 
 def render_frames(scenario, trace, columns, width, height, fps, camera="side", overlay=True):
@@ -98,41 +133,42 @@ def render_frames(scenario, trace, columns, width, height, fps, camera="side", o
     model.vis.global_.offheight = max(model.vis.global_.offheight, height)
     duration = float(trace[-1, columns.index("t")]) + 1.0 / scenario.log_rate
     times = frame_times(min(duration, scenario.duration), fps)
-    posed_joints = plant.domain(scenario).POSED_JOINTS
+    domain = plant.domain(scenario)
+    posed_joints = domain.POSED_JOINTS
     real_poses, ghost_poses = poses(trace, columns, times, posed_joints)
-    real, ghost = _Poser(model, posed_joints), _Poser(model, posed_joints)
+    offsets = getattr(domain, "pose_offsets", lambda model: {})(model)
+    real = _Poser(model, posed_joints, offsets, domain.animate)
+    ghost = _Poser(model, posed_joints, offsets, domain.animate)
+    mocap = model.body_mocapid[model.geom_bodyid] >= 0  # moved by animate: never ghosted
     option = mujoco.MjvOption()
     perturb = mujoco.MjvPerturb()
     t_column = trace[:, columns.index("t")]
-    error = np.degrees(trace[:, columns.index("theta")] - trace[:, columns.index("theta_ref")])
-    pressure = trace[:, columns.index("pressure")] / 1e6
+    text = _overlay_lines(scenario, trace, columns)
     try:
         renderer = mujoco.Renderer(model, height=height, width=width)
     except Exception as failure:  # noqa: BLE001 - any GL failure
         raise RenderingError(f"MUJOCO_GL={os.environ.get('MUJOCO_GL', '')}: {failure}") from None
     with renderer:
         for k, t in enumerate(times):
-            renderer.update_scene(real.pose(real_poses[k]), camera=camera)
+            renderer.update_scene(real.pose(real_poses[k], t), camera=camera)
             scene = renderer.scene
             first = scene.ngeom
             mujoco.mjv_addGeoms(
-                model, ghost.pose(ghost_poses[k]), option, perturb,
+                model, ghost.pose(ghost_poses[k], t), option, perturb,
                 mujoco.mjtCatBit.mjCAT_DYNAMIC.value, scene,
             )  # fmt: skip
             for index in range(first, scene.ngeom):
                 geom = scene.geoms[index]
+                if geom.objtype == mujoco.mjtObj.mjOBJ_GEOM and mocap[geom.objid]:
+                    geom.rgba[3] = 0.0
+                    continue
                 geom.rgba[:] = GHOST_RGBA
                 geom.size[:] = geom.size * GHOST_INFLATION
             image = renderer.render()
             if overlay:
                 row = min(np.searchsorted(t_column, t), len(t_column) - 1)
-                image = _overlay(
-                    image,
-                    [
-                        f"t = {t:5.2f} s    delay {scenario.sensor.delay:.2f} s",
-                        f"error {error[row]:+6.2f} deg    P_L {pressure[row]:5.2f} MPa",
-                    ],
-                )
+                image = _overlay(image, [f"t = {t:5.2f} s    delay {scenario.sensor.delay:.2f} s"]
+                                 + [line(row) for line in text])  # fmt: skip
             yield image
 
 

@@ -44,7 +44,7 @@ def test_reference_kinds_and_implementations_match():
         the_scenario = scenario.load("hip-gait", [f"reference.kind={kind}"])
         reference = references.reference(the_scenario.reference)
         assert reference.periodic == (kind in references.PERIODIC_KINDS)
-        hip, pose = references.leg_reference(reference, 2.0)
+        hip, pose = references.leg_reference(reference, 0, 2.0)
         assert len(hip) == 4 and len(pose) == 6 and np.isfinite(hip).all()
 
 

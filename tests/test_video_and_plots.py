@@ -58,3 +58,21 @@ def test_odd_video_size_is_refused_in_one_line(tmp_path):
     assert result.returncode == 2
     assert len(result.stderr.strip().splitlines()) == 1 and "--width" in result.stderr
     assert not (tmp_path / "x").exists()
+
+
+def test_treadmill_run_shows_both_legs_and_the_moving_belt(tmp_path):
+    """Two frames a stride apart differ where the legs and the belt's stripes are, and the
+    plot gains the ground-reaction panel."""
+    out = tmp_path / "walk"
+    result = exo(
+        "run", "treadmill-walk", "--set", "duration=1.2", "--video", "--plot", "--width", "320",
+        "--height", "240", "--fps", "10", "--out", str(out),
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    frames = [frame.astype(float) for frame in imageio.get_reader(out / "video.mp4")]
+    assert len(frames) == 12
+    belt_rows = slice(int(240 * 0.8), 240)  # the belt along the bottom of the side view
+    assert abs(frames[2] - frames[7]).mean() > 1  # the legs moved
+    assert abs(frames[2][belt_rows] - frames[3][belt_rows]).mean() > 0.5  # the stripes moved
+    single = imageio.imread(tmp_path / "walk" / "plot.png")
+    assert single.shape[0] > 1100  # five panels: hips, errors, pressures, currents, GRFs

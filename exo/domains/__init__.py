@@ -1,12 +1,13 @@
 """The simulated worlds, one module each in the style of the dm_control suite.
 
 A domain module builds its plant's MjSpec from its MJCF under ``models/`` (``spec``),
-names the parts the loop drives and logs (``model_parts``), gives the controller's load
-model of each hip (``nominal_loads``) and the wearer's torque gain (``wearer_gain``), and
-says which trace columns pose which joints in a video (``POSED_JOINTS``). ``DOMAINS`` is
+names the parts the loop drives and logs (``model_parts``), gives each leg's reference
+(``reference``), places the plant at rest (``place``), the controller's load model of each
+hip (``nominal_loads``) and the wearer's torque gain (``wearer_gain``), and says which
+trace columns pose which joints in a video (``POSED_JOINTS``). ``DOMAINS`` is
 the one place the domains are listed; a scenario's ``model`` key names one.
 """
 
-from exo.domains import bench, hip_exo
+from exo.domains import bench, hip_exo, treadmill
 
-DOMAINS = {domain.NAME: domain for domain in (bench, hip_exo)}
+DOMAINS = {domain.NAME: domain for domain in (bench, hip_exo, treadmill)}

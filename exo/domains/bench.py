@@ -6,6 +6,7 @@ and no load torque, as in the source paper's Simulink bench.
 """
 
 from controllers.load import EMPTY_LEG, NONE, LoadModel
+from exo import references
 from exo.domains import parts
 
 NAME = "paper-bench"
@@ -37,3 +38,16 @@ def spec(scenario):
 def nominal_loads(scenario):
     """The fixed inertia the controller believes, and no load."""
     return (LoadModel(kind=NONE, leg=EMPTY_LEG, inertia=scenario.controller.nominal.inertia),)
+
+
+def reference(scenario):
+    """The scenario's reference, for the one leg."""
+    return references.reference(scenario.reference)
+
+
+def place(model, data):
+    """Nothing to place: the leg hangs where its joints put it."""
+
+
+def animate(model, data, t):
+    """Nothing moves in the video but the joints."""

@@ -8,7 +8,7 @@ same MJCF scaled to what the controller believes.
 """
 
 from controllers.load import LEG, NONE, LoadModel, hip_load
-from exo import gait, leg
+from exo import gait, leg, references
 from exo.domains import parts
 
 NAME = "hip-exo"
@@ -67,3 +67,16 @@ def nominal_loads(scenario):
         return (LoadModel(kind=LEG, leg=nominal_leg, inertia=0.0),)
     standing = hip_load(LoadModel(LEG, nominal_leg, 0.0), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     return (LoadModel(kind=NONE, leg=nominal_leg, inertia=standing[0]),)
+
+
+def reference(scenario):
+    """The scenario's reference, for the one leg."""
+    return references.reference(scenario.reference)
+
+
+def place(model, data):
+    """Nothing to place: the leg hangs where its joints put it."""
+
+
+def animate(model, data, t):
+    """Nothing moves in the video but the joints."""

@@ -47,11 +47,12 @@ class Wearer(NamedTuple):
 
 
 class Gauge(NamedTuple):
-    """A sensor logged as it is."""
+    """A sensor (one of its values) logged as it is."""
 
     sensor: str
     column: str
     unit: str
+    component: int = 0
 
 
 class Parts(NamedTuple):
@@ -152,7 +153,7 @@ def layout(model, parts, wearer_gain):
         loop.SERVO_QPOS: [model.joint(servo.joint).qposadr[0] for servo in parts.servos],
         loop.WEARER_CTRL: [model.actuator(wearer.actuator).id for wearer in parts.wearers],
         loop.WEARER_HIP: [wearer.hip for wearer in parts.wearers],
-        loop.GAUGE_SENSOR: sensors(gauge.sensor for gauge in parts.gauges),
+        loop.GAUGE_SENSOR: [model.sensor(g.sensor).adr[0] + g.component for g in parts.gauges],
         loop.CHAMBER_ACT: [valves[h].actadr[0] + valves[h].actnum[0] - 2 for h in chambered],
         loop.CHAMBER_HIP: chambered,
     }

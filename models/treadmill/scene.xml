@@ -1,0 +1,53 @@
+<!-- The gait trainer: a treadmill whose belt moves under the walker, its frame, lights and
+     cameras. The belt is a static box whose surface moves (geom surfacevel), so it adds no
+     degree of freedom; the stripes on it are mocap bodies that only the video moves. -->
+<mujoco model="treadmill_scene">
+  <include file="treadmill.xml"/>
+
+  <statistic center="0 0 0.6" extent="1.4"/>
+
+  <visual>
+    <global offwidth="1920" offheight="1080" azimuth="90" elevation="-10"/>
+    <headlight ambient=".35 .35 .35" diffuse=".5 .5 .5"/>
+    <quality shadowsize="1024"/>
+  </visual>
+
+  <asset>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1=".32 .38 .46" rgb2=".05 .06 .08"
+             width="512" height="3072"/>
+    <texture name="grid" type="2d" builtin="checker" rgb1=".25 .28 .32" rgb2=".2 .22 .26"
+             width="512" height="512" mark="edge" markrgb=".4 .4 .4"/>
+    <material name="floor" texture="grid" texrepeat="8 8"/>
+    <material name="belt" rgba=".12 .12 .13 1"/>
+    <material name="stripe" rgba=".55 .55 .5 1"/>
+    <material name="frame" rgba=".45 .47 .5 1"/>
+  </asset>
+
+  <worldbody>
+    <light pos="0.5 -1.5 2.5" dir="-0.2 0.6 -1" diffuse=".6 .6 .6" castshadow="true"/>
+    <geom name="floor" type="plane" size="3 3 .05" pos="0 0 -.12" material="floor" contype="0"
+          conaffinity="0"/>
+    <!-- the belt: top surface at z = 0; exo.domains.treadmill sets its surfacevel (-v 0 0) -->
+    <geom name="belt" type="box" size=".8 .3 .02" pos="0 0 -.02" material="belt" contype="0"
+          conaffinity="1" condim="3" friction="1 0.005 0.0001" surfacevel="-1.3 0 0"/>
+    <geom name="deck" type="box" size=".85 .36 .05" pos="0 0 -.07" material="frame" contype="0"
+          conaffinity="0"/>
+    <geom name="frame_post" type="box" size=".04 .04 .75" pos="-.45 .45 .63" material="frame"
+          contype="0" conaffinity="0"/>
+    <geom name="frame_arm" type="box" size=".3 .03 .03" pos="-.2 .45 1.35" material="frame"
+          contype="0" conaffinity="0"/>
+    <body name="stripe_0" mocap="true" pos="-0.7 0 0.001"><geom class="stripe"/></body>
+    <body name="stripe_1" mocap="true" pos="-0.35 0 0.001"><geom class="stripe"/></body>
+    <body name="stripe_2" mocap="true" pos="0 0 0.001"><geom class="stripe"/></body>
+    <body name="stripe_3" mocap="true" pos="0.35 0 0.001"><geom class="stripe"/></body>
+    <body name="stripe_4" mocap="true" pos="0.7 0 0.001"><geom class="stripe"/></body>
+    <camera name="side" pos="0.1 -3.3 0.75" xyaxes="1 0 0 0 0 1" fovy="35"/>
+    <camera name="front_quarter" pos="2.0 -2.2 1.2" xyaxes="0.74 0.67 0 -0.22 0.24 0.95" fovy="40"/>
+  </worldbody>
+
+  <default>
+    <default class="stripe">
+      <geom type="box" size=".02 .29 .001" material="stripe" contype="0" conaffinity="0"/>
+    </default>
+  </default>
+</mujoco>

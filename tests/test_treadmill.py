@@ -1,0 +1,199 @@
+"""The treadmill domain against independent checks: vertical momentum balance, normal
+walking's stance and ground reaction, the normative hip moment, and the belt's kinematics.
+
+The walk (``treadmill-walk``: eight strides, the whole strides after the first three
+checked) is run once for the module; a second run with more body-weight support shows the
+balance is not a coincidence of one setting.
+"""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from exo import env, gait, metrics, plant, references, scenario, simulation
+from exo.domains import treadmill
+
+SETTLED_STRIDES = 3  # the strides before the checks
+
+
+@pytest.fixture(scope="module")
+def walk():
+    the_scenario = scenario.load("treadmill-walk")
+    return the_scenario, simulation.simulate(the_scenario)
+
+
+def settled(the_scenario, rollout):
+    """Rows of the whole strides after the first three."""
+    t = rollout.column("t")
+    stride = the_scenario.reference.stride_time
+    strides = math.floor(t[-1] / stride + 1e-9)
+    return (t >= SETTLED_STRIDES * stride) & (t < strides * stride)
+
+
+def carried_weight(the_scenario):
+    """The body weight less the harness's support, N."""
+    support = the_scenario.wearer.body_weight_support
+    return (1 - support) * the_scenario.subject.mass * 9.80665
+
+
+def test_the_trace_has_each_legs_columns_and_the_ground_reactions(walk):
+    _, rollout = walk
+    for column in ("t", "theta_left", "theta_right", "theta_ref_left", "theta_ref_right",
+                   "pressure_left", "pressure_right", "valve_current_left",
+                   "valve_current_right", "grf_left", "grf_right", "pelvis_height"):  # fmt: skip
+        assert column in rollout.columns
+    assert not rollout.diverged
+
+
+@pytest.mark.parametrize("support", [0.3, 0.5])
+def test_the_feet_carry_the_weight_the_harness_leaves(walk, support):
+    """Vertical momentum balance: over whole strides the pelvis returns to its height and
+    speed, so the feet's mean vertical force is the weight less the harness's pull."""
+    if support == walk[0].wearer.body_weight_support:
+        the_scenario, rollout = walk
+    else:
+        the_scenario = scenario.load(
+            "treadmill-walk", [f"wearer.body_weight_support={support}", "duration=5.5"]
+        )
+        rollout = simulation.simulate(the_scenario)
+    rows = settled(the_scenario, rollout)
+    vertical = rollout.column("grf_left")[rows] + rollout.column("grf_right")[rows]
+    assert vertical.mean() == pytest.approx(carried_weight(the_scenario), rel=0.03)
+
+
+def test_each_foot_is_in_stance_about_sixty_percent_of_a_stride(walk):
+    """Normal walking: stance about 60 % of the stride, double support about 10 % at each
+    end, no flight."""
+    the_scenario, rollout = walk
+    rows = settled(the_scenario, rollout)
+    loaded = [rollout.column(f"grf_{side}")[rows] > treadmill.STANCE_FORCE
+              for side in ("left", "right")]  # fmt: skip
+    for foot in loaded:
+        assert 0.55 <= foot.mean() <= 0.65
+    assert 0.1 <= np.mean(loaded[0] & loaded[1]) <= 0.3
+    assert not np.any(~loaded[0] & ~loaded[1])
+
+
+def test_the_vertical_force_peaks_within_walkings_range(walk):
+    """The loading peak (a 50 ms mean, past the heel-strike transient) lies between the
+    carried weight and twice it (free walking: 1.1 to 1.2 body weights); the transient
+    itself stays below four times it."""
+    the_scenario, rollout = walk
+    rows = settled(the_scenario, rollout)
+    window = round(0.05 / (1.0 / the_scenario.log_rate))
+    carried = carried_weight(the_scenario)
+    for side in ("left", "right"):
+        force = rollout.column(f"grf_{side}")
+        loading = np.convolve(force, np.ones(window) / window, mode="same")[rows].max()
+        assert 1.0 * carried <= loading <= 2.0 * carried
+        assert force[rows].max() < 4.0 * carried
+
+
+def test_the_stance_hip_torque_follows_the_normative_hip_moment(walk):
+    """The hip's torque (servo and wearer) through stance against the data's hip moment:
+    the same shape (correlation above 0.7); larger, since the trainer holds the pelvis
+    (README, Results)."""
+    the_scenario, rollout = walk
+    rows = settled(the_scenario, rollout)
+    phase = (rollout.column("t")[rows] / the_scenario.reference.stride_time) % 1.0
+    torque = rollout.column("hip_torque_left")[rows] + rollout.column("wearer_torque_left")[rows]
+    data = gait.normative()
+    percent = data["percent_gait"] / 100
+    stance = percent[percent < 0.6]
+    binned = np.array([torque[np.abs(phase - p) < 0.01].mean() for p in stance])
+    normative = -data["hip_moment_Nm_per_kg"][percent < 0.6] * the_scenario.subject.mass
+    assert np.corrcoef(binned, normative)[0, 1] > 0.7
+    assert 1.0 < np.abs(binned).max() / np.abs(normative).max() < 3.0
+
+
+def test_metrics_score_both_hips_and_the_walk(walk):
+    the_scenario, rollout = walk
+    scores = metrics.compute(rollout, the_scenario)
+    both = math.sqrt((scores["rms_error_deg_left"] ** 2 + scores["rms_error_deg_right"] ** 2) / 2)
+    assert scores["rms_error_deg"] == pytest.approx(both, rel=1e-9)
+    for key in ("stance_fraction_left", "stance_fraction_right", "peak_grf_n"):
+        assert scores[key] > 0
+    assert scores["weight_carried_ratio"] == pytest.approx(1.0, abs=0.03)
+
+
+def test_the_stance_foot_moves_with_the_belt_and_the_swinging_foot_clears_it():
+    """Kinematics of the treadmill's gait on the plant's own leg: through mid-stance the
+    sole's contact point moves backwards at the belt's speed; in swing it passes at least
+    8 mm over the other sole."""
+    the_scenario = scenario.load("treadmill-walk")
+    model = plant.plant_model(the_scenario)
+    belt = -model.geom_surfacevel[model.geom("belt").id, 0]
+    reference = treadmill.reference(the_scenario)
+    data = mujoco.MjData(model)
+    stride = the_scenario.reference.stride_time
+    soles = {side: [model.geom(f"{side}_{n}").id for n in ("heel", "toe")]
+             for side in ("left", "right")}  # fmt: skip
+
+    def pose(t):
+        for hip, side in enumerate(("left", "right")):
+            (angle, *_), (knee, _, _, ankle, _, _) = references.leg_reference(reference, hip, t)
+            for joint, value in (("hip", angle), ("knee", knee), ("ankle", ankle)):
+                data.qpos[model.joint(f"{side}_{joint}").qposadr[0]] = value
+        mujoco.mj_kinematics(model, data)
+
+    def lowest(side):
+        heights = [data.geom_xpos[g, 2] - model.geom_size[g, 0] for g in soles[side]]
+        geom = soles[side][int(np.argmin(heights))]
+        return geom, min(heights)
+
+    start = 4 * stride  # the periodic gait
+    step = 1e-4
+    speeds, clearances = [], []
+    for phase in np.arange(0.0, 1.0, 0.005):
+        t = start + phase * stride
+        pose(t)
+        geom, height = lowest("left")
+        if 0.1 <= phase <= 0.5:
+            local = data.geom_xmat[geom].reshape(3, 3).T @ [0, 0, -model.geom_size[geom, 0]]
+            x = []
+            for moved in (t - step, t + step):
+                pose(moved)
+                x.append((data.geom_xpos[geom] + data.geom_xmat[geom].reshape(3, 3) @ local)[0])
+            speeds.append((x[1] - x[0]) / (2 * step))
+        elif 0.7 <= phase <= 0.9:
+            clearances.append(height - lowest("right")[1])
+    assert np.median(speeds) == pytest.approx(-belt, rel=0.03)
+    assert np.max(np.abs(np.array(speeds) + belt)) < 0.1 * belt
+    assert min(clearances) > 0.008
+
+
+def test_the_plant_is_rebuilt_when_the_gait_changes_the_belt():
+    """The belt's matched speed follows the stride, so the plant's cache key holds the
+    reference: a faster cadence gets a faster belt."""
+    slow, fast = (scenario.load("treadmill-walk", [f"reference.stride_time={s}"])
+                  for s in (1.2, 1.0))  # fmt: skip
+    speeds = [-plant.plant_model(s).geom_surfacevel[plant.plant_model(s).geom("belt").id, 0]
+              for s in (slow, fast)]  # fmt: skip
+    assert speeds[1] == pytest.approx(speeds[0] * 1.2, rel=1e-9)
+    assert speeds[0] > 1.0
+
+
+def test_the_belts_stripes_move_at_the_belts_speed():
+    model = plant.plant_model(scenario.load("treadmill-walk"))
+    data = mujoco.MjData(model)
+    belt = model.geom("belt").id
+    speed, length = -model.geom_surfacevel[belt, 0], 2 * model.geom_size[belt, 0]
+    assert model.nmocap > 0
+    for t in np.arange(0.0, 3.0, 0.37):
+        treadmill.animate(model, data, t)
+        before = data.mocap_pos[:, 0].copy()
+        treadmill.animate(model, data, t + 0.01)
+        moved = (data.mocap_pos[:, 0] - before + length / 2) % length - length / 2
+        np.testing.assert_allclose(moved, -speed * 0.01, atol=1e-12)  # wrapped at the end
+
+
+def test_the_environment_acts_on_both_hips():
+    environment = env.load("treadmill-walk", ["duration=0.05"])
+    spec = environment.action_spec()
+    assert spec.shape == (2,)
+    timestep = environment.reset()
+    assert timestep.observation["measured_hip_angle"].shape == (2,)
+    timestep = environment.step(np.zeros(2))
+    assert np.isfinite(timestep.reward)
