@@ -85,17 +85,20 @@ def plot_rollout(rollout, scenario, path, title=None):
 
 
 def plot_overlay(labelled_rollouts, path, title, column="theta", error=False):
-    """Overlaid trajectories of one column (or of the tracking error) in degrees."""
+    """Overlaid trajectories of one column (or of the tracking error) in degrees; of the
+    first hip where there are several (the left on the treadmill)."""
     figure, axis = plt.subplots(figsize=(8, 4))
     degrees = 180 / math.pi
     reference_drawn = False
     for label, rollout in labelled_rollouts:
+        suffix = metrics.hip_suffixes(rollout)[0]
         t = rollout.column("t")
-        values = rollout.column(column)
+        values = rollout.column(column + suffix)
         if error:
-            values = values - rollout.column("theta_ref")
+            values = values - rollout.column("theta_ref" + suffix)
         elif not reference_drawn:
-            axis.plot(t, rollout.column("theta_ref") * degrees, "k--", lw=1.2, label="reference")
+            axis.plot(t, rollout.column("theta_ref" + suffix) * degrees, "k--", lw=1.2,
+                      label="reference")  # fmt: skip
             reference_drawn = True
         axis.plot(t, values * degrees, lw=1, label=label)
     axis.set_xlabel("time (s)")

@@ -139,7 +139,10 @@ def render_frames(scenario, trace, columns, width, height, fps, camera="side", o
     offsets = getattr(domain, "pose_offsets", lambda model: {})(model)
     real = _Poser(model, posed_joints, offsets, domain.animate)
     ghost = _Poser(model, posed_joints, offsets, domain.animate)
-    mocap = model.body_mocapid[model.geom_bodyid] >= 0  # moved by animate: never ghosted
+    unposed = [model.joint(joint).bodyid[0] for joint, (actual, reference)
+               in posed_joints.items() if actual == reference]  # fmt: skip
+    # never ghosted: what animate moves, and the bodies whose pose has no reference
+    plain = (model.body_mocapid[model.geom_bodyid] >= 0) | np.isin(model.geom_bodyid, unposed)
     option = mujoco.MjvOption()
     perturb = mujoco.MjvPerturb()
     t_column = trace[:, columns.index("t")]
@@ -159,7 +162,7 @@ def render_frames(scenario, trace, columns, width, height, fps, camera="side", o
             )  # fmt: skip
             for index in range(first, scene.ngeom):
                 geom = scene.geoms[index]
-                if geom.objtype == mujoco.mjtObj.mjOBJ_GEOM and mocap[geom.objid]:
+                if geom.objtype == mujoco.mjtObj.mjOBJ_GEOM and plain[geom.objid]:
                     geom.rgba[3] = 0.0
                     continue
                 geom.rgba[:] = GHOST_RGBA

@@ -160,7 +160,9 @@ def test_the_stance_foot_moves_with_the_belt_and_the_swinging_foot_clears_it():
         elif 0.7 <= phase <= 0.9:
             clearances.append(height - lowest("right")[1])
     assert np.median(speeds) == pytest.approx(-belt, rel=0.03)
-    assert np.max(np.abs(np.array(speeds) + belt)) < 0.1 * belt
+    deviation = np.max(np.abs(np.array(speeds) + belt)) / belt
+    print(f"mid-stance speed: median {np.median(speeds):.4f} m/s, max deviation {deviation:.3%}")
+    assert deviation < 0.1
     assert min(clearances) > 0.008
 
 

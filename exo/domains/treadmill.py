@@ -11,11 +11,13 @@ surface moves backwards at ``treadmill.speed`` (MuJoCo's ``surfacevel``). The tr
 carries the exoskeleton's own weight (MuJoCo's ``gravcomp`` on its bodies), so the feet
 carry the body weight less the harness's support.
 
-The gait is the normative one made treadmill-consistent (:func:`stance_correction`): with
-the pelvis held, the normative hip and ankle angles would drag the stance foot over the
-belt at a speed that varies by a factor of two through stance; a correction of a few
-degrees at the hip in stance, with the opposite at the ankle so the foot keeps its pitch,
-makes the stance foot move backwards at one speed, which the belt's matches.
+The guide's travel is limited (its stops catch a walker whose legs give way). The gait is
+the normative one made treadmill-consistent (:func:`stance_correction`, ``docs/physics.md``
+§9): with the pelvis held, the normative hip and ankle angles would drag the stance foot
+over the belt at a speed that varies by a factor of two through stance, and the swinging
+foot would pass 2 mm over the belt; a few degrees at the hip in stance (the opposite at the
+ankle, so the foot keeps its pitch) make the stance foot move backwards at about one speed,
+which the belt's matches, and a lift of the knee and ankle in swing clears the belt.
 """
 
 import math
@@ -64,8 +66,8 @@ PHASES = 1000  # samples of the stride for the corrections
 HARMONICS = 2 * gait.HARMONICS  # of the corrected gait: a correction is local to its phases
 SMOOTHING = 0.015  # of the stride: the corrections' corners smoothed (Gaussian sigma)
 LIFT_SMOOTHING = 0.03  # of the stride: the swing lift's, gentle as a swing's motion
-ITERATIONS = 12  # of the corrections on the posed leg
-TOLERANCE = 1e-5  # rad: the last iteration's largest change
+ITERATIONS = 12  # at most, of the swing lift on the posed leg
+CLEARANCE_TOLERANCE = 5e-4  # m: what the swinging sole may still lack of CLEARANCE
 STANCE_FORCE = 20.0  # N: a foot carries weight above it (a force plate's contact threshold)
 LIFT_STEP = 1e-4  # rad, for the sole's height per knee and ankle angle
 
@@ -194,10 +196,31 @@ def _smooth(values, sigma=None):
     return np.real(np.fft.ifft(spectrum))
 
 
+def _measure(foot, angles):
+    """Per phase of the posed leg: its lowest sole point's speed (m per stride, in the
+    pelvis' frame), the hip's height over it (m), its height at the pelvis' 0 (m), and its
+    rise per knee and per ankle angle (m/rad)."""
+    step = 1.0 / PHASES
+    speed, drop, height = np.zeros(PHASES), np.zeros(PHASES), np.zeros(PHASES)
+    lift = np.zeros((PHASES, 2))
+    for i in range(PHASES):
+        geom, local, height[i] = foot.lowest(angles[i])
+        drop[i] = foot.data.xpos[foot.hip, 2] - height[i]
+        before = foot.point(angles[i - 1], geom, local)[0]
+        after = foot.point(angles[(i + 1) % PHASES], geom, local)[0]
+        speed[i] = (after - before) / (2 * step)
+        for j, joint in enumerate((1, 2)):
+            moved = angles[i].copy()
+            moved[joint] += LIFT_STEP
+            lift[i, j] = (foot.lowest(moved)[2] - height[i]) / LIFT_STEP
+    return speed, drop, height, lift
+
+
 def _correction(scenario):
-    """(the hip's, the knee's and the ankle's lift corrections in rad over PHASES phases of
-    the stride, the belt's travel per stride in m), by fixed-point iteration on the posed
-    leg."""
+    """(the hip's, the knee's and the ankle's corrections in rad over PHASES phases of the
+    stride, the belt's travel per stride in m): the hip's from the normative gait's slip
+    (to first order: the angle that swings the foot back by it), then the knee's and the
+    ankle's lift, iterated on the posed leg until it clears the belt."""
     settings = scenario.reference
     periodic = references.reference(settings.model_copy(update={"stride_time": 1.0}))
     past_ramp = math.ceil(settings.ramp_time) + 1.0  # whole strides: the periodic gait
@@ -209,43 +232,25 @@ def _correction(scenario):
         )
         normative[i] = hip, knee, ankle
     foot = _Foot(scenario)
-    step = 1.0 / PHASES
-    start, end = STANCE_WINDOW
-    window = (phases >= start) & (phases <= end)
+    window = (phases >= STANCE_WINDOW[0]) & (phases <= STANCE_WINDOW[1])
     swing = (phases >= SWING_WINDOW[0]) & (phases <= SWING_WINDOW[1])
     other = (np.arange(PHASES) + PHASES // 2) % PHASES  # the other leg, half a stride on
-    hip, knee, ankle = np.zeros(PHASES), np.zeros(PHASES), np.zeros(PHASES)
-    first = True
+    speed, drop, _, _ = _measure(foot, normative)
+    slip = np.zeros(PHASES)  # the stance foot's lead over a belt at its mean speed, m
+    slip[window] = np.cumsum(speed[window] - speed[window].mean()) / PHASES
+    hip = _smooth(np.where(window, -slip / drop, 0.0))
+    knee, ankle = np.zeros(PHASES), np.zeros(PHASES)
     for _ in range(ITERATIONS):
-        before_iteration = np.stack([hip, knee, ankle])
         angles = normative + np.stack([hip, knee, ankle - hip], axis=1)
-        speed, drop, height = np.zeros(PHASES), np.zeros(PHASES), np.zeros(PHASES)
-        lift = np.zeros((PHASES, 2))  # the sole's rise per knee and per ankle angle, m/rad
-        for i in range(PHASES):
-            geom, local, height[i] = foot.lowest(angles[i])
-            drop[i] = foot.data.xpos[foot.hip, 2] - height[i]  # the hip above the sole, m
-            before = foot.point(angles[i - 1], geom, local)[0]
-            after = foot.point(angles[(i + 1) % PHASES], geom, local)[0]
-            speed[i] = (after - before) / (2 * step)  # m per stride, in the pelvis' frame
-            for j, joint in enumerate((1, 2)):
-                moved = angles[i].copy()
-                moved[joint] += LIFT_STEP
-                lift[i, j] = (foot.lowest(moved)[2] - height[i]) / LIFT_STEP
-        travel = -speed[window].mean()  # the belt's travel per stride
-        slip = np.zeros(PHASES)
-        slip[window] = np.cumsum(speed[window] + travel) * step  # the foot's lead over the belt
-        if first:
-            hip += _smooth(np.where(window, -slip / drop, 0.0))  # the hip angle that cancels it
-            first = False
+        speed, _, height, lift = _measure(foot, angles)
         clearance = height - height[other]  # the swing sole over the stance sole, m
         short = np.where(swing, np.maximum(CLEARANCE - clearance, 0.0), 0.0)
-        # the least knee and ankle motion that lifts the sole by what it lacks
-        share = lift / (lift**2).sum(axis=1, keepdims=True)
+        if short.max() < CLEARANCE_TOLERANCE:
+            break
+        share = lift / (lift**2).sum(axis=1, keepdims=True)  # the least knee and ankle motion
         knee += _smooth(short * share[:, 0], LIFT_SMOOTHING)
         ankle += _smooth(short * share[:, 1], LIFT_SMOOTHING)
-        if np.abs(np.stack([hip, knee, ankle]) - before_iteration).max() < TOLERANCE:
-            break
-    return hip, knee, ankle, travel
+    return hip, knee, ankle, -speed[window].mean()
 
 
 def stance_correction(scenario):

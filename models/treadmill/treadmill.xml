@@ -60,7 +60,8 @@
 
   <worldbody>
     <body name="pelvis" pos="0 0 0.927" childclass="walker">
-      <joint name="pelvis" type="slide" axis="0 0 1" limited="false"/>
+      <!-- the trainer's guide: 0.35 m of travel below standing height, 0.1 m above -->
+      <joint name="pelvis" type="slide" axis="0 0 1" range="-0.35 0.1"/>
       <!-- head, arms and trunk: 0.678 of 75 kg; the pelvis cannot rotate, its inertia is moot -->
       <inertial pos="0 0 0.3" mass="50.85" diaginertia="3 3 0.5"/>
       <geom name="pelvis" class="human" type="capsule" size=".085" fromto="-.01 -.12 .07 -.01 .12 .07"/>
