@@ -37,6 +37,7 @@ class Nominal(NamedTuple):
     load: LoadModel  # the leg (or fixed inertia) it believes in
     timestep: float  # s, the control period
     delay: float  # s, the transport delay of the measurements
+    period: float = 0.0  # s, the reference's stride (0: not periodic)
 
 
 @dataclasses.dataclass(frozen=True)

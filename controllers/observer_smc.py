@@ -8,9 +8,10 @@ current and the late angle measurement.
 
 from typing import NamedTuple
 
-from controllers import observer
+from controllers import learning, observer
 from controllers.base import Controller
 from controllers.kernel import kernel
+from controllers.learning import LearningGains, LearningSettings, LearningState
 from controllers.load import LoadModel, hip_load
 from controllers.observer import ObserverGains, ObserverSettings, observer_step
 from controllers.servo_model import ServoModel
@@ -24,56 +25,71 @@ class ObserverSmcGains(NamedTuple):
     load: LoadModel
     sliding_mode: SlidingModeGains
     observer: ObserverGains
+    learning: LearningGains
 
 
 class ObserverState(NamedTuple):
     """The observer's estimate (angle rad, velocity rad/s, pressure Pa), the ring of past
-    angle estimates and its cursor."""
+    angle estimates and its cursor, and what the stride learning has learnt."""
 
     estimate: object  # float64[3]
     history: object  # float64[n]
     cursor: object  # int64[2]: samples recorded, the newest one's slot
+    learning: LearningState
 
 
 def gains(settings, nominal):
     """ObserverSmcGains from the controller settings and the Nominal model."""
+    observer_gains = observer.observer_gains(settings.observer, nominal.timestep)
+    believed_delay = 0.5 * (observer_gains.delay_1 + observer_gains.delay_2)
     return ObserverSmcGains(
         servo=nominal.servo,
         load=nominal.load,
         sliding_mode=sliding_mode_gains(settings.smc, nominal.servo),
-        observer=observer.observer_gains(settings.observer, nominal.timestep),
+        observer=observer_gains,
+        learning=learning.learning_gains(
+            settings.learning, nominal.period, believed_delay, nominal.timestep
+        ),
     )
 
 
 def new_state(gains, angle, pressure):
-    """At rest at ``angle`` (rad) and ``pressure`` (Pa), with a full history."""
-    return ObserverState(*observer.new_state(gains.observer, angle=angle, pressure=pressure))
+    """At rest at ``angle`` (rad) and ``pressure`` (Pa), with a full history and nothing
+    learnt."""
+    return ObserverState(
+        *observer.new_state(gains.observer, angle=angle, pressure=pressure),
+        learning.new_state(gains.learning),
+    )
 
 
 @kernel
 def step(gains, state, t, measured, reference, pose):
-    """The SMC on the estimate, then the observer advanced with its current."""
+    """The SMC on the estimate towards the reference less the learnt correction, then the
+    observer advanced with its current, and the learning given the late angle."""
     estimate = state.estimate
     knee, knee1, knee2, ankle, ankle1, ankle2 = pose
     inertia, load_torque, load_rate = hip_load(
         gains.load, estimate[0], estimate[1], knee, knee1, knee2, ankle, ankle1, ankle2
     )
+    v, v1, v2, v3 = learning.correction(gains.learning, state.learning, t)
     theta_hat = estimate[0]
     current = sliding_mode_current(
-        estimate[0], estimate[1], estimate[2], reference[0], reference[1], reference[2],
-        reference[3], inertia, load_torque, load_rate, gains.servo, gains.sliding_mode,
+        estimate[0], estimate[1], estimate[2], reference[0] - v, reference[1] - v1,
+        reference[2] - v2, reference[3] - v3, inertia, load_torque, load_rate, gains.servo,
+        gains.sliding_mode,
     )  # fmt: skip
     observer_step(
         estimate, state.history, state.cursor, measured[0], current, inertia, load_torque,
         gains.servo, gains.observer,
     )  # fmt: skip
+    learning.learn(gains.learning, state.learning, t, measured[0], reference[0])
     return current, theta_hat, load_torque
 
 
 CONTROLLER = Controller(
     name="observer-smc",
     description="the SMC on the delay-compensating observer's states (the paper's proposal)",
-    sections={"smc": SmcSettings(), "observer": ObserverSettings()},
+    sections={"smc": SmcSettings(), "observer": ObserverSettings(), "learning": LearningSettings()},
     gains=gains,
     new_state=new_state,
     step=step,

@@ -13,6 +13,7 @@ import json
 
 from controllers.base import Nominal
 from exo.domains import DOMAINS
+from exo.references import PERIODIC_KINDS
 from exo.scenario import Scenario
 
 CONTROL_SIDE = {"description", "duration", "log_rate", "seed", "backend", "reference",
@@ -58,12 +59,14 @@ def nominal(scenario):
     )
     loads = _nominal_loads(json.dumps(tree, sort_keys=True))
     servo = scenario.nominal_hydraulics().servo_model()
+    periodic = scenario.reference.kind in PERIODIC_KINDS
     return tuple(
         Nominal(
             servo=servo,
             load=load,
             timestep=scenario.controller.period,
             delay=scenario.sensor.delay,
+            period=scenario.reference.stride_time if periodic else 0.0,
         )  # fmt: skip
         for load in loads
     )

@@ -32,7 +32,7 @@ from controllers import registry
 from controllers.base import Settings
 from exo.domains import DOMAINS
 from exo.hydraulics import HydraulicParameters
-from exo.references import ReferenceSettings
+from exo.references import PERIODIC_KINDS, ReferenceSettings
 
 BUILTIN_DIR = importlib.resources.files("exo") / "scenarios"
 MAX_TRACE_ROWS = 1e7  # about 1.3 GB of a single hip's trace in memory
@@ -281,6 +281,21 @@ class Scenario(_Section):
             if hasattr(section, "derive"):
                 for key in section.derive(self.sensor.delay, self._warnings.append):
                     derived[f"controller.{name}.{key}"] = getattr(section, key)
+        learning = self.controller.learning
+        if learning.start is None:
+            periodic = reference.kind in PERIODIC_KINDS
+            fill(learning, "controller.learning", "start", reference.ramp_time if periodic else 0.0)
+        if self.controller.learning.kind != "none":
+            if self.controller.kind != "observer-smc":
+                self._warnings.append(
+                    f"controller.learning.kind = {self.controller.learning.kind}: only "
+                    f"observer-smc learns; {self.controller.kind} runs without learning"
+                )
+            elif reference.kind not in PERIODIC_KINDS:
+                self._warnings.append(
+                    f"controller.learning.kind = {self.controller.learning.kind}: the "
+                    f"reference ({reference.kind}) is not periodic; learning falls back to none"
+                )
         for path, signal in (
             ("reference", reference),
             ("controller.current", self.controller.current),

@@ -37,6 +37,12 @@ def test_native_bench_matches_python(assignments):
         ["sensor.delay=0.5"],
         ["sensor.delay=1.0", "controller.load_model=none", "wearer.hip_torque_fraction=0.3"],
         ["reference.kind=sit-to-stand", "reference.stride_time=2.0", "plant.leg_mass_scale=1.2"],
+        [
+            "reference.stride_time=0.4",
+            "sensor.delay=0.1",
+            "wearer.hip_torque_fraction=0.3",
+            "controller.learning.kind=stride",
+        ],  # two updates learnt and ramped in
     ],
 )
 def test_native_leg_matches_python(assignments):

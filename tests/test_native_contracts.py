@@ -26,11 +26,15 @@ def test_delay_buffers_are_sized_from_the_delay():
 
 
 @needs_numba
-def test_the_compiled_loop_allocates_nothing_per_step():
+@pytest.mark.parametrize("learning", ["none", "stride"])
+def test_the_compiled_loop_allocates_nothing_per_step(learning):
+    settings = ["duration=0.5", f"controller.learning.kind={learning}",
+                "controller.learning.start=0", "reference.stride_time=0.31",
+                "reference.ramp_time=0.01", "sensor.delay=0.01"]  # learnt at 0.32 s  # fmt: skip
     code = (
         "from numba.core.runtime import rtsys\n"
         "from exo import scenario, simulation\n"
-        "loop = simulation.ClosedLoop(scenario.load('hip-gait', ['duration=0.5']), 'native')\n"
+        f"loop = simulation.ClosedLoop(scenario.load('hip-gait', {settings!r}), 'native')\n"
         "loop.run()\n"
         "counts = []\n"
         "for steps in (1000, 5000):  # one call into the loop each\n"
@@ -46,7 +50,7 @@ def test_the_compiled_loop_allocates_nothing_per_step():
     )
     assert result.returncode == 0, result.stderr
     short, long = (int(n) for n in result.stdout.split())
-    assert long == short  # five times the steps, not one allocation more
+    assert long == short  # five times the steps (and a stride learnt), not one allocation more
 
 
 @needs_numba

@@ -1,7 +1,7 @@
 """The treadmill domain against independent checks: vertical momentum balance, normal
 walking's stance and ground reaction, the normative hip moment, and the belt's kinematics.
 
-The walk (``treadmill-walk``: eight strides, the whole strides after the first three
+The walk (``treadmill-walk``: fourteen strides, the whole strides after the first three
 checked) is run once for the module; a second run with more body-weight support shows the
 balance is not a coincidence of one setting.
 """
@@ -118,11 +118,18 @@ def test_metrics_score_both_hips_and_the_walk(walk):
     assert scores["weight_carried_ratio"] == pytest.approx(1.0, abs=0.03)
 
 
+def matched(assignments=()):
+    """treadmill-walk with the belt at the domain's default: matched to the gait."""
+    raw = scenario.load_raw("treadmill-walk")
+    del raw["treadmill"]["speed"]
+    return scenario.validate(scenario.apply_assignments(raw, assignments))
+
+
 def test_the_stance_foot_moves_with_the_belt_and_the_swinging_foot_clears_it():
     """Kinematics of the treadmill's gait on the plant's own leg: through mid-stance the
-    sole's contact point moves backwards at the belt's speed; in swing it passes at least
-    8 mm over the other sole."""
-    the_scenario = scenario.load("treadmill-walk")
+    sole's contact point moves backwards at the matched belt's speed; in swing it passes at
+    least 8 mm over the other sole."""
+    the_scenario = matched()
     model = plant.plant_model(the_scenario)
     belt = -model.geom_surfacevel[model.geom("belt").id, 0]
     reference = treadmill.reference(the_scenario)
@@ -169,8 +176,7 @@ def test_the_stance_foot_moves_with_the_belt_and_the_swinging_foot_clears_it():
 def test_the_plant_is_rebuilt_when_the_gait_changes_the_belt():
     """The belt's matched speed follows the stride, so the plant's cache key holds the
     reference: a faster cadence gets a faster belt."""
-    slow, fast = (scenario.load("treadmill-walk", [f"reference.stride_time={s}"])
-                  for s in (1.2, 1.0))  # fmt: skip
+    slow, fast = (matched([f"reference.stride_time={s}"]) for s in (1.2, 1.0))
     speeds = [-plant.plant_model(s).geom_surfacevel[plant.plant_model(s).geom("belt").id, 0]
               for s in (slow, fast)]  # fmt: skip
     assert speeds[1] == pytest.approx(speeds[0] * 1.2, rel=1e-9)

@@ -317,15 +317,17 @@ def scores(rollout, scenario, scored):
     """The walk's metrics over the scored rows (None without any): each foot's stance
     fraction (vertical force above STANCE_FORCE, as a force plate detects contact), the
     peak and the mean of the vertical ground reactions (the mean against the weight the
-    harness leaves to the feet), the hips' peak mechanical power and the energy the two
-    servos draw from the supply per stride."""
+    harness leaves to the feet), the mean fore-aft one (what the trainer's guide holds the
+    pelvis against: 0 when the belt runs at the gait's speed), the hips' peak mechanical
+    power and the energy the two servos draw from the supply per stride."""
     keys = [f"stance_fraction{suffix}" for _, suffix in SIDES] + [
-        "peak_grf_n", "mean_grf_n", "weight_carried_ratio", "peak_hip_power_w",
-        "hydraulic_energy_per_stride_j",
+        "peak_grf_n", "mean_grf_n", "weight_carried_ratio", "mean_fore_aft_grf_n",
+        "peak_hip_power_w", "hydraulic_energy_per_stride_j",
     ]  # fmt: skip
     if not scored.any():
         return dict.fromkeys(keys)
     vertical = np.stack([rollout.column(f"grf{suffix}")[scored] for _, suffix in SIDES])
+    fore_aft = sum(rollout.column(f"grf_x{suffix}")[scored] for _, suffix in SIDES)
     carried = (1 - scenario.wearer.body_weight_support) * body_weight(scenario.subject)
     hydraulics = scenario.plant.hydraulics
     power, supply = [], 0.0
@@ -338,7 +340,8 @@ def scores(rollout, scenario, scored):
         supply += hydraulics.supply_pressure * flow.mean()
     values = [*np.mean(vertical > STANCE_FORCE, axis=1), vertical.max(),
               vertical.sum(axis=0).mean(), vertical.sum(axis=0).mean() / carried,
-              np.abs(power).max(), supply * scenario.reference.stride_time]  # fmt: skip
+              fore_aft.mean(), np.abs(power).max(),
+              supply * scenario.reference.stride_time]  # fmt: skip
     return {key: float(value) for key, value in zip(keys, values, strict=True)}
 
 

@@ -1,0 +1,97 @@
+"""Stride-periodic learning against iterative learning control's closed form, on the
+treadmill against the issue's target, and its contracts: a fallback where the reference
+is not periodic, and a reset that forgets what was learnt."""
+
+import numpy as np
+import pytest
+
+from exo import batch, scenario, simulation
+
+STRIDE = 1.175  # s, hip-gait's
+
+
+def stride_rms(rollout, stride):
+    """RMS hip error per whole stride, deg."""
+    t = rollout.column("t")
+    error = np.degrees(rollout.column("theta") - rollout.column("theta_ref"))
+    count = int(round(t[-1] / stride))
+    return np.array(
+        [np.sqrt(np.mean(error[(t >= k * stride) & (t < (k + 1) * stride)] ** 2)) for k in
+         range(count)]
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("forgetting", [0.2, 0.5])
+def test_a_periodic_torque_the_model_lacks_is_learnt_as_the_closed_form_predicts(forgetting):
+    """The wearer's own hip torque (0.3 of the normative moment, unknown to the controller)
+    leaves a periodic error. With P = 1, v_(k+1) = (1 - f)(v_k + gamma e_k) leaves
+    e/e_0 = f / (1 - (1 - f)(1 - gamma)) of it: 1/3 at f = 0.2 and 2/3 at f = 0.5 (gamma
+    0.5), reached within ten strides at 0.5 s of delay."""
+    gain = 0.5
+    runs = [
+        scenario.load("hip-gait", ["duration=11.75", "wearer.hip_torque_fraction=0.3",
+                                   f"controller.learning.kind={kind}",
+                                   f"controller.learning.gain={gain}",
+                                   f"controller.learning.forgetting={forgetting}"])
+        for kind in ("none", "stride")
+    ]  # fmt: skip
+    without, learnt = (
+        stride_rms(result.rollout, STRIDE) for result in batch.run_batch(runs, keep_rollouts=True)
+    )
+    assert without[-2:].min() > 2.0  # deg: the torque's error, steady without learning
+    predicted = forgetting / (1 - (1 - forgetting) * (1 - gain))
+    ratio = learnt[-2:].mean() / without[-2:].mean()
+    print(f"f = {forgetting}: error left {ratio:.3f}, predicted {predicted:.3f}")
+    assert ratio == pytest.approx(predicted, abs=0.04)
+    assert learnt[1] == pytest.approx(without[1], rel=1e-9)  # nothing learnt from the ramp-in
+
+
+@pytest.mark.parametrize("delay", [0.5, 1.5])
+def test_on_the_treadmill_both_hips_track_within_a_degree_and_no_worse(delay):
+    """treadmill-walk under the observer-SMC at 0.5 and 1.5 s of delay, the last four of
+    fourteen strides scored: with learning each hip within 1 deg RMS, and no worse than
+    without."""
+    runs = [
+        scenario.load("treadmill-walk", ["controller.kind=observer-smc", f"sensor.delay={delay}",
+                                         f"controller.learning.kind={kind}"])
+        for kind in ("none", "stride")
+    ]  # fmt: skip
+    without, learnt = (result.metrics for result in batch.run_batch(runs))
+    for side in ("left", "right"):
+        key = f"rms_error_deg_{side}"
+        print(f"delay {delay} s, {side}: {without[key]:.3f} -> {learnt[key]:.3f} deg")
+        assert learnt[key] <= 1.0
+        assert learnt[key] <= without[key]
+
+
+def test_a_reference_that_is_not_periodic_falls_back_to_none_with_a_notice():
+    plain = ["duration=0.3", "reference.kind=step"]
+    learning = scenario.load("paper-bench", [*plain, "controller.learning.kind=stride"])
+    plain = scenario.load("paper-bench", plain)
+    assert [line for line in learning.warnings if "not periodic" in line] == [
+        "controller.learning.kind = stride: the reference (step) is not periodic; learning "
+        "falls back to none"
+    ]
+    np.testing.assert_array_equal(simulation.simulate(learning).trace,
+                                  simulation.simulate(plain).trace)  # fmt: skip
+
+
+def test_only_the_observer_smc_learns_and_says_so():
+    the_scenario = scenario.load(
+        "hip-gait", ["controller.kind=smc", "controller.learning.kind=stride"]
+    )
+    assert any("only observer-smc learns" in line for line in the_scenario.warnings)
+
+
+def test_reset_forgets_what_was_learnt():
+    the_scenario = scenario.load(
+        "hip-gait", ["duration=4.0", "sensor.delay=0.2", "wearer.hip_torque_fraction=0.3",
+                     "controller.learning.kind=stride"]
+    )  # fmt: skip
+    loop = simulation.ClosedLoop(the_scenario)
+    first = loop.run()
+    assert np.any(loop.state.controllers[0].learning.learnt != 0.0)
+    loop.reset()
+    assert not np.any(loop.state.controllers[0].learning.learnt != 0.0)
+    second = loop.run()
+    np.testing.assert_array_equal(first.trace, second.trace)
