@@ -245,6 +245,38 @@ def command_tune(args):
     return 0
 
 
+def command_identify(args):
+    """Identify the named keys of a scenario's plant from a rig's log."""
+    from exo import identify
+
+    raw = scenario.apply_assignments(scenario.load_raw(args.scenario), args.assignments)
+    base = scenario.validate(raw)
+    _warn(base)
+    log = identify.read_log(args.data)
+    with files.claim(args.out, args.force, identify.OUTPUTS) as out:
+        try:
+            summary, identified, fitted, warnings = identify.identify(raw, log, args.param)
+            identify.write(out, identified, summary, log, fitted, pathlib.Path(args.data).name)
+        except KeyboardInterrupt as error:
+            return interrupted(error, "nothing was written")
+    for line in warnings:
+        print(f"exo: warning: {line}", file=sys.stderr)
+    lines = [f"{args.scenario}: identified from {args.data} ({summary['samples']} samples, "
+             f"{summary['rollouts']} rollouts)"]  # fmt: skip
+    for key, entry in summary["parameters"].items():
+        if entry["identifiable"]:
+            low, high = entry["ci95"]
+            lines.append(f"  {key} = {entry['value']:.6g}  (95 %: {low:.6g} .. {high:.6g})")
+        else:
+            lines.append(f"  {key}: not identifiable from this log")
+    rms = ", ".join(f"{name} {value:.3g}" for name, value in summary["residual_rms"].items())
+    lines.append(f"  residual RMS: {rms}")
+    lines.append(f"  wrote {out}/: identification.json, identified.toml (exo run and exo tune "
+                 "accept it), identification.png")  # fmt: skip
+    print("\n".join(lines))
+    return 0
+
+
 def command_show(args):
     """Print the scenario as TOML, its derived keys as comments; optionally write its
     resolved plant model."""
@@ -418,6 +450,26 @@ def build_parser():
     tune.add_argument("--resume", action="store_true", help="continue the study in DIR")
     tune.add_argument("--force", action="store_true", help="start afresh in a non-empty DIR")
     tune.set_defaults(handler=command_tune)
+
+    identify = commands.add_parser(
+        "identify", help="identify a rig's hydraulics and delay from its log",
+        description="Replay a log's valve current open loop through the scenario's plant and "
+        "fit the named keys to its late angle (and pressure): a CSV with columns t (s), "
+        "valve_current (V), theta_measured (rad) and optionally pressure_measured (Pa), '#' "
+        "lines as comments (a run folder's trace.csv is one). Writes DIR/identification.json "
+        "(values and 95 % intervals), DIR/identified.toml and DIR/identification.png.",
+    )  # fmt: skip
+    _scenario_arguments(identify)
+    identify.add_argument("--data", required=True, metavar="LOG.csv", help="the rig's log")
+    identify.add_argument(
+        "--param", action="append", default=[], metavar="KEY[=LOW:HIGH]",
+        help="a key to identify: plant.hydraulics.*, plant.inertia, plant.leg_mass_scale or "
+        "sensor.delay, with bounds in its units (default: a third to three times the "
+        "scenario's value; the delay 0 to 0.2 s); repeatable",
+    )  # fmt: skip
+    identify.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    identify.add_argument("--force", action="store_true", help="replace an earlier result in DIR")
+    identify.set_defaults(handler=command_identify)
 
     show = commands.add_parser(
         "show", help="print the fully resolved scenario as TOML",

@@ -37,15 +37,16 @@ HIP_COLUMNS = (
     "omega",  # hip velocity, rad/s
     "omega_ref",  # rad/s
     "pressure",  # load pressure P_L, Pa
+    "pressure_measured",  # the late (and noisy) load pressure the controller sees, Pa
     "valve_current",  # the current applied to the valve, V
     "hip_torque",  # the servo's torque Omega1*R*P_L, N m
     "load_torque",  # the controller's model of the leg's load T_L, N m
     "wearer_torque",  # the wearer's own hip torque, N m
 )
-HIP_UNITS = ("rad", "rad", "rad", "rad", "rad/s", "rad/s", "Pa", "V", "N m", "N m", "N m")
+HIP_UNITS = ("rad", "rad", "rad", "rad", "rad/s", "rad/s", "Pa", "Pa", "V", "N m", "N m", "N m")
 (
-    THETA, THETA_REF, THETA_MEASURED, THETA_HAT, OMEGA, OMEGA_REF, PRESSURE, VALVE_CURRENT,
-    HIP_TORQUE, LOAD_TORQUE, WEARER_TORQUE,
+    THETA, THETA_REF, THETA_MEASURED, THETA_HAT, OMEGA, OMEGA_REF, PRESSURE, PRESSURE_MEASURED,
+    VALVE_CURRENT, HIP_TORQUE, LOAD_TORQUE, WEARER_TORQUE,
 ) = range(len(HIP_COLUMNS))  # fmt: skip
 HIP_WIDTH = len(HIP_COLUMNS)
 SERVO_COLUMNS = 2  # a wearer servo's joint angle and its reference, rad
@@ -246,6 +247,7 @@ def run_steps(
             ctrl[index[VALVE, hip]] = current
             last[hip_column(hip, THETA_REF)] = reference[0]
             last[hip_column(hip, THETA_MEASURED)] = late[0]
+            last[hip_column(hip, PRESSURE_MEASURED)] = late[2]
             last[hip_column(hip, THETA_HAT)] = theta_hat
             last[hip_column(hip, OMEGA_REF)] = reference[1]
             last[hip_column(hip, VALVE_CURRENT)] = current

@@ -158,3 +158,27 @@ def plot_comparison(groups, path):
         axis.grid(alpha=0.3, axis="y")
         axis.legend(fontsize=8)
     _save(figure, path)
+
+
+def plot_identification(log, fitted, path, source):
+    """The logged late angle (and pressure) against the identified plant's, and the error."""
+    theta, pressure = fitted
+    rows = 3 if log.pressure is not None else 2
+    figure, axes = plt.subplots(rows, 1, figsize=(8, 2.3 * rows + 0.6), sharex=True)
+    degrees = 180.0 / math.pi
+    axes[0].plot(log.t, log.theta * degrees, "C7", lw=0.8, label="logged")
+    axes[0].plot(log.t, theta * degrees, "C0--", lw=1, label="identified plant")
+    axes[0].set_ylabel("late angle (deg)")
+    axes[0].legend(fontsize=8, loc="upper right")
+    _title(axes[0], f"{source}: logged against the identified plant, replaying the logged current")
+    if log.pressure is not None:
+        axes[1].plot(log.t, log.pressure / 1e6, "C7", lw=0.8, label="logged")
+        axes[1].plot(log.t, pressure / 1e6, "C3--", lw=1, label="identified plant")
+        axes[1].set_ylabel("late P_L (MPa)")
+        axes[1].legend(fontsize=8, loc="upper right")
+    axes[-1].plot(log.t, (theta - log.theta) * degrees, "C0", lw=0.8)
+    axes[-1].set_ylabel("angle residual (deg)")
+    axes[-1].set_xlabel("t (s)")
+    for axis in axes:
+        axis.grid(alpha=0.3)
+    _save(figure, path)

@@ -475,7 +475,7 @@ def _derived_lines(scenario):
     derived = scenario.derived
     lines, copied = [], set()
     for part in ("hydraulics", "exo"):
-        names = getattr(scenario.plant, part).model_fields
+        names = type(getattr(scenario.plant, part)).model_fields
         keys = [f"controller.nominal.{part}.{name}" for name in names]
         if all(key in derived for key in keys):
             lines.append(f"controller.nominal.{part}.* = plant.{part}.*")

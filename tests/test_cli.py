@@ -12,6 +12,7 @@ REQUIRED_COLUMNS = {
     "theta",
     "theta_ref",
     "theta_measured",
+    "pressure_measured",
     "theta_hat",
     "omega",
     "pressure",

@@ -1,0 +1,63 @@
+"""A rig's log from the paper's load-pressure ODE, integrated with scipy (not the project's
+plant): the example of the README's identification section and of tests/test_identify.py.
+
+The rig has its own bulk modulus, piston friction, valve gain and delay (``RIG``); a 2 to
+100 Hz chirp of 0.1 V is logged at 1 kHz with Gaussian noise.
+
+Usage: python scripts/rig_log.py LOG.csv
+"""
+
+import math
+import sys
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+RIG = {"bulk_modulus": 7.45e8 * 1.3, "viscous_friction": 850.0 * 0.7,
+       "valve_gain": 1.26e-4 * 1.25, "delay": 0.0237}  # fmt: skip  # s: not a whole sample
+# the rest of Table 1 (SI): areas, radius, volumes, leakage, supply, density, Cd, w, and J
+A1, A2, R, V1, V2, CT, PS, RHO, CD, W, J = (2.4e-4, 4.9e-4, 0.06, 2.09e-5, 6.96e-5, 8e-13,
+                                            5e6, 850.0, 0.8, 1.2e-2, 0.06)  # fmt: skip
+RATE = 1000.0  # Hz
+NOISE = (2e-5, 2e4)  # rad, Pa
+
+
+def rig_log(path, seconds=3.0, amplitude=0.1, f0=2.0, f1=100.0):
+    """A chirp of the valve current (V, held for each 1 ms sample) through the ODE
+    J theta'' = Omega1 R P_L - b R^2 theta',  P_L' = gamma (Cd w Kv u sqrt((Ps - sgn(u) P_L)/rho)
+    - Omega1 R theta' - Ct P_L), logged delay seconds late with Gaussian noise."""
+    eta = A2 / A1
+    gamma = 2 * (1 + eta**2) * RIG["bulk_modulus"] / (V1 + V2)
+    displacement = A1 * R
+    t = np.arange(int(seconds * RATE)) / RATE
+    u = amplitude * np.sin(2 * np.pi * (f0 * t + 0.5 * (f1 - f0) / seconds * t**2))
+
+    def rhs(_, y, current):
+        _, omega, pressure = y
+        drop = PS - pressure if current >= 0 else PS + pressure
+        flow = CD * W * RIG["valve_gain"] * current * math.sqrt(max(drop, 0.0) / RHO)
+        return [omega,
+                (displacement * pressure - RIG["viscous_friction"] * R * R * omega) / J,
+                gamma * (flow - displacement * omega - CT * pressure)]  # fmt: skip
+
+    y, pieces = [0.0, 0.0, 0.0], []
+    for i in range(t.size):
+        piece = solve_ivp(rhs, (t[i], t[i] + 1 / RATE), y, args=(u[i],), method="DOP853",
+                          rtol=1e-10, atol=[1e-12, 1e-10, 1e-3], dense_output=True)  # fmt: skip
+        pieces.append(piece.sol)
+        y = piece.y[:, -1]
+    late = np.zeros((t.size, 2))
+    for k, when in enumerate(t - RIG["delay"]):
+        if when > 0:
+            late[k] = pieces[min(int(when * RATE + 1e-12), t.size - 1)](when)[[0, 2]]
+    late += np.random.default_rng(1).normal(0, NOISE, late.shape)
+    with open(path, "w") as handle:
+        handle.write("# a rig's log: a 2-100 Hz chirp of 0.1 V, 1 kHz\n")
+        handle.write("t,valve_current,theta_measured,pressure_measured\n")
+        for row in zip(t, u, late[:, 0], late[:, 1], strict=True):
+            handle.write(",".join(repr(float(v)) for v in row) + "\n")
+    return path
+
+
+if __name__ == "__main__":
+    print(f"wrote {rig_log(sys.argv[1])}")
