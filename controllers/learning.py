@@ -29,11 +29,11 @@ the last stride whose error is known ended before t - D (with D longer than a st
 one before the last). The error is the late angle against the reference of its own time,
 from a ring of the reference back to t - D.
 
-State (preallocated, nothing per step): ``learnt``, ``change`` (the update being ramped in)
-and ``sums`` (2 x (H+1): cosine and sine coefficients, rad, rad and rad s), ``references``
-(the ring of the hip reference, one per control step back to t - D) and ``memory`` (4:
-steps recorded, the stride the late sample is in, the time accumulated in it, and when the
-last update was learnt).
+State: one preallocated float64 array (one, as the compiled loop pays per array it passes):
+four scalars (steps recorded, the stride the late sample is in, the time accumulated in
+it, and when the last update was learnt), then the coefficients ``learnt``, ``change``
+(the update being ramped in) and ``sums`` (each 2 x (H+1): cosines and sines, rad, rad and
+rad s), then the ring of the hip reference, one per control step back to t - D.
 """
 
 import math
@@ -47,7 +47,9 @@ from controllers.kernel import kernel
 
 NONE, STRIDE = 0, 1
 KINDS = {"none": NONE, "stride": STRIDE}
-STEPS, STRIDE_INDEX, ACCUMULATED, UPDATED = range(4)  # rows of ``memory``
+STEPS, STRIDE_INDEX, ACCUMULATED, UPDATED = range(4)  # the state's scalars
+SCALARS = 4
+LEARNT, CHANGE, SUMS = 0, 2, 4  # the coefficient blocks' first rows, after the scalars
 
 
 class LearningSettings(Settings):
@@ -98,41 +100,45 @@ def learning_gains(settings, period, delay, timestep):
     )  # fmt: skip
 
 
-class LearningState(NamedTuple):
-    """See the module docstring."""
-
-    learnt: object  # float64[2, H+1], rad
-    change: object  # float64[2, H+1], rad: the latest update, being ramped in
-    sums: object  # float64[2, H+1], rad s
-    references: object  # float64[lag+1], rad
-    memory: object  # float64[3]
-
-
 def new_state(gains):
-    """Nothing learnt yet; arrays sized for ``gains`` (minimal when learning is off)."""
+    """One float64 array (see the module docstring), nothing learnt yet; minimal when
+    learning is off."""
     on = gains.kind == STRIDE
-    harmonics = gains.harmonics + 1 if on else 1
-    return LearningState(
-        learnt=np.zeros((2, harmonics)),
-        change=np.zeros((2, harmonics)),
-        sums=np.zeros((2, harmonics)),
-        references=np.zeros(gains.lag + 1 if on else 1),
-        memory=np.array([0.0, -1.0, 0.0, -1.0]),
+    size = SCALARS + 6 * (gains.harmonics + 1) + gains.lag + 1 if on else SCALARS
+    state = np.zeros(size)
+    state[STRIDE_INDEX] = -1.0
+    state[UPDATED] = -1.0
+    return state
+
+
+def coefficients(gains, state):
+    """(learnt, change): views of the cosine and sine coefficients (2 x (H+1), rad)."""
+    width = gains.harmonics + 1
+    return tuple(
+        state[SCALARS + block * width :][: 2 * width].reshape(2, width)
+        for block in (LEARNT, CHANGE)
     )
 
 
 @kernel
-def series(coefficients, harmonics, rate, c1, s1):
-    """A Fourier series (``coefficients`` 2 x (H+1), angular rate ``rate`` rad/s) and its
-    first three time derivatives at the phase whose cosine and sine are (c1, s1)."""
+def slot(gains, block, row, k):
+    """Index in the state array of coefficient k of a block's row (0: cosines, 1: sines)."""
+    return SCALARS + (block + row) * (gains.harmonics + 1) + k
+
+
+@kernel
+def series(gains, state, block, rate, c1, s1):
+    """A block's Fourier series (angular rate ``rate`` rad/s) and its first three time
+    derivatives at the phase whose cosine and sine are (c1, s1)."""
     c, s = 1.0, 0.0
-    value = coefficients[0, 0]
+    value = state[slot(gains, block, 0, 0)]
     first = second = third = 0.0
-    for k in range(1, harmonics + 1):
+    for k in range(1, gains.harmonics + 1):
         c, s = c * c1 - s * s1, s * c1 + c * s1
         w = k * rate
-        even = coefficients[0, k] * c + coefficients[1, k] * s
-        odd = coefficients[1, k] * c - coefficients[0, k] * s
+        cosine, sine = state[slot(gains, block, 0, k)], state[slot(gains, block, 1, k)]
+        even = cosine * c + sine * s
+        odd = sine * c - cosine * s
         value += even
         first += w * odd
         second -= w * w * even
@@ -150,13 +156,13 @@ def correction(gains, state, t):
     rate = 2.0 * math.pi / gains.period
     phase = rate * t
     c1, s1 = math.cos(phase), math.sin(phase)
-    v, v1, v2, v3 = series(state.learnt, gains.harmonics, rate, c1, s1)
-    updated = state.memory[UPDATED]
+    v, v1, v2, v3 = series(gains, state, LEARNT, rate, c1, s1)
+    updated = state[UPDATED]
     if updated < 0.0:
         return v, v1, v2, v3
     share = min((t - updated) / gains.period, 1.0)
     ramp = 1.0 / gains.period if share < 1.0 else 0.0  # d(share)/dt
-    d, d1, d2, d3 = series(state.change, gains.harmonics, rate, c1, s1)
+    d, d1, d2, d3 = series(gains, state, CHANGE, rate, c1, s1)
     return (
         v + share * d,
         v1 + share * d1 + ramp * d,
@@ -179,22 +185,23 @@ def close_stride(gains, state, t):
     """At time t (s): learn from the stride just measured, if in full and after the ramp-in,
     then start the next one. The previous change is complete by now (a stride has
     passed); the new one is ramped in from t."""
-    learnt, change, sums, memory = state.learnt, state.change, state.sums, state.memory
-    full = memory[ACCUMULATED] >= gains.period - 1.5 * gains.timestep
-    if full and memory[STRIDE_INDEX] >= gains.first_stride:
+    full = state[ACCUMULATED] >= gains.period - 1.5 * gains.timestep
+    if full and state[STRIDE_INDEX] >= gains.first_stride:
         keep = 1.0 - gains.forgetting
         for k in range(gains.harmonics + 1):
             scale = (1.0 if k == 0 else 2.0) / gains.period
             weight = keep * lanczos(k, gains.harmonics)
             for row in range(2):
-                learnt[row, k] += change[row, k]
-                target = weight * (learnt[row, k] + gains.gain * scale * sums[row, k])
-                change[row, k] = target - learnt[row, k]
-        memory[UPDATED] = t
+                learnt, change = slot(gains, LEARNT, row, k), slot(gains, CHANGE, row, k)
+                measured = state[slot(gains, SUMS, row, k)]
+                state[learnt] += state[change]
+                target = weight * (state[learnt] + gains.gain * scale * measured)
+                state[change] = target - state[learnt]
+        state[UPDATED] = t
     for k in range(gains.harmonics + 1):
-        sums[0, k] = 0.0
-        sums[1, k] = 0.0
-    memory[ACCUMULATED] = 0.0
+        state[slot(gains, SUMS, 0, k)] = 0.0
+        state[slot(gains, SUMS, 1, k)] = 0.0
+    state[ACCUMULATED] = 0.0
 
 
 @kernel
@@ -203,27 +210,27 @@ def learn(gains, state, t, measured_angle, reference_angle):
     (rad) of time t - lag, against the reference of its time."""
     if gains.kind == NONE:
         return
-    references, memory, sums = state.references, state.memory, state.sums
-    recorded = int(memory[STEPS])
-    rows = references.shape[0]
-    references[recorded % rows] = reference_angle
-    memory[STEPS] = recorded + 1
+    ring = slot(gains, SUMS + 2, 0, 0)  # the reference ring follows the coefficients
+    rows = gains.lag + 1
+    recorded = int(state[STEPS])
+    state[ring + recorded % rows] = reference_angle
+    state[STEPS] = recorded + 1
     if recorded < gains.lag:  # no late sample of the run yet
         return
     h = gains.timestep
-    error = measured_angle - references[(recorded - gains.lag) % rows]
+    error = measured_angle - state[ring + (recorded - gains.lag) % rows]
     t_late = t - gains.lag * h
     stride = math.floor(t_late / gains.period + 1e-9)
-    if stride != memory[STRIDE_INDEX]:
-        if memory[STRIDE_INDEX] >= 0.0:
+    if stride != state[STRIDE_INDEX]:
+        if state[STRIDE_INDEX] >= 0.0:
             close_stride(gains, state, t)
-        memory[STRIDE_INDEX] = stride
+        state[STRIDE_INDEX] = stride
     phase = 2.0 * math.pi * t_late / gains.period
     c1, s1 = math.cos(phase), math.sin(phase)
     c, s = 1.0, 0.0
-    sums[0, 0] += error * h
+    state[slot(gains, SUMS, 0, 0)] += error * h
     for k in range(1, gains.harmonics + 1):
         c, s = c * c1 - s * s1, s * c1 + c * s1
-        sums[0, k] += error * h * c
-        sums[1, k] += error * h * s
-    memory[ACCUMULATED] += h
+        state[slot(gains, SUMS, 0, k)] += error * h * c
+        state[slot(gains, SUMS, 1, k)] += error * h * s
+    state[ACCUMULATED] += h

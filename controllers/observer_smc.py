@@ -11,7 +11,7 @@ from typing import NamedTuple
 from controllers import learning, observer
 from controllers.base import Controller
 from controllers.kernel import kernel
-from controllers.learning import LearningGains, LearningSettings, LearningState
+from controllers.learning import LearningGains, LearningSettings
 from controllers.load import LoadModel, hip_load
 from controllers.observer import ObserverGains, ObserverSettings, observer_step
 from controllers.servo_model import ServoModel
@@ -35,7 +35,7 @@ class ObserverState(NamedTuple):
     estimate: object  # float64[3]
     history: object  # float64[n]
     cursor: object  # int64[2]: samples recorded, the newest one's slot
-    learning: LearningState
+    learning: object  # float64[n]: the stride learning's state (controllers.learning)
 
 
 def gains(settings, nominal):

@@ -2,8 +2,9 @@
 
 Runs ``hip-gait`` for ten strides (the nine after the ramp-in scored) at 0.5 and 1.5 s of
 delay, with and without ``controller.learning.kind = stride``, on the leg the controller
-believes in, on a leg 20 % heavier, and with the wearer's own hip torque (0.3 of the
-normative moment, which the controller does not know). Prints the RMS / max hip error and,
+believes in, on a leg 20 % heavier, with the wearer's own hip torque (0.3 of the
+normative moment, which the controller does not know), and on the two-chamber servo (the
+controller keeping the paper's load-pressure model). Prints the RMS / max hip error and,
 for the last two strides, the share of the error learning leaves against iterative learning
 control's closed form f / (1 - (1 - f)(1 - gamma)).
 
@@ -21,6 +22,10 @@ CASES = {
     "the believed leg": [],
     "leg 20 % heavier": ["plant.leg_mass_scale=1.2"],
     "wearer's torque 0.3": ["wearer.hip_torque_fraction=0.3"],
+    "two-chamber servo": [
+        "plant.hydraulics.model=two-chamber",
+        "controller.nominal.hydraulics.model=load-pressure",
+    ],
 }
 
 

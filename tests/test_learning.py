@@ -5,6 +5,7 @@ is not periodic, and a reset that forgets what was learnt."""
 import numpy as np
 import pytest
 
+from controllers import learning
 from exo import batch, scenario, simulation
 
 STRIDE = 1.175  # s, hip-gait's
@@ -90,8 +91,13 @@ def test_reset_forgets_what_was_learnt():
     )  # fmt: skip
     loop = simulation.ClosedLoop(the_scenario)
     first = loop.run()
-    assert np.any(loop.state.controllers[0].learning.learnt != 0.0)
+
+    def learnt():
+        gains, state = loop.cfg.controllers[0].learning, loop.state.controllers[0].learning
+        return learning.coefficients(gains, state)[0]
+
+    assert np.any(learnt() != 0.0)
     loop.reset()
-    assert not np.any(loop.state.controllers[0].learning.learnt != 0.0)
+    assert not np.any(learnt() != 0.0)
     second = loop.run()
     np.testing.assert_array_equal(first.trace, second.trace)
