@@ -5,7 +5,9 @@ row, ``#`` lines as comments, columns ``t`` (s), ``valve_current`` (V, held unti
 sample), ``theta_measured`` (rad) and, when logged, ``pressure_measured`` (Pa). The
 logged current is replayed open loop, from rest, through the scenario's plant (its MuJoCo
 model, the hydraulic actuator's native callback, batched threaded rollouts with
-``mujoco.rollout``), and the named keys are fitted to the logged measurements by
+``mujoco.rollout``; on the leg the wearer's knee and ankle follow the scenario's reference
+as in the closed loop, and the run starts at rest where ``exo run`` starts), and the named
+keys are fitted to the logged measurements by
 ``scipy.optimize.least_squares``: every plant key through the scenario itself (so any
 ``plant.hydraulics.*`` key, ``plant.inertia`` or ``plant.leg_mass_scale`` recompiles the
 plant as ``exo run`` does), the delay by shifting the simulated measurements on the
