@@ -43,13 +43,14 @@ import numpy as np
 from pydantic import Field
 
 from controllers.base import Settings
+from controllers.fourier import fourier
 from controllers.kernel import kernel
 
 NONE, STRIDE = 0, 1
 KINDS = {"none": NONE, "stride": STRIDE}
 STEPS, STRIDE_INDEX, ACCUMULATED, UPDATED = range(4)  # the state's scalars
 SCALARS = 4
-LEARNT, CHANGE, SUMS = 0, 2, 4  # the coefficient blocks' first rows, after the scalars
+LEARNT, CHANGE, SUMS = range(3)  # the coefficient blocks, after the scalars
 
 
 class LearningSettings(Settings):
@@ -111,39 +112,11 @@ def new_state(gains):
     return state
 
 
-def coefficients(gains, state):
-    """(learnt, change): views of the cosine and sine coefficients (2 x (H+1), rad)."""
+@kernel
+def blocks(gains, state):
+    """The coefficients ``learnt``, ``change`` and ``sums``: a float64[3, 2, H+1] view."""
     width = gains.harmonics + 1
-    return tuple(
-        state[SCALARS + block * width :][: 2 * width].reshape(2, width)
-        for block in (LEARNT, CHANGE)
-    )
-
-
-@kernel
-def slot(gains, block, row, k):
-    """Index in the state array of coefficient k of a block's row (0: cosines, 1: sines)."""
-    return SCALARS + (block + row) * (gains.harmonics + 1) + k
-
-
-@kernel
-def series(gains, state, block, rate, c1, s1):
-    """A block's Fourier series (angular rate ``rate`` rad/s) and its first three time
-    derivatives at the phase whose cosine and sine are (c1, s1)."""
-    c, s = 1.0, 0.0
-    value = state[slot(gains, block, 0, 0)]
-    first = second = third = 0.0
-    for k in range(1, gains.harmonics + 1):
-        c, s = c * c1 - s * s1, s * c1 + c * s1
-        w = k * rate
-        cosine, sine = state[slot(gains, block, 0, k)], state[slot(gains, block, 1, k)]
-        even = cosine * c + sine * s
-        odd = sine * c - cosine * s
-        value += even
-        first += w * odd
-        second -= w * w * even
-        third -= w * w * w * odd
-    return value, first, second, third
+    return state[SCALARS : SCALARS + 6 * width].reshape((3, 2, width))
 
 
 @kernel
@@ -154,15 +127,14 @@ def correction(gains, state, t):
     if gains.kind == NONE:
         return 0.0, 0.0, 0.0, 0.0
     rate = 2.0 * math.pi / gains.period
-    phase = rate * t
-    c1, s1 = math.cos(phase), math.sin(phase)
-    v, v1, v2, v3 = series(gains, state, LEARNT, rate, c1, s1)
+    coefficients = blocks(gains, state)
+    v, v1, v2, v3 = fourier(coefficients, LEARNT, rate, t)
     updated = state[UPDATED]
     if updated < 0.0:
         return v, v1, v2, v3
     share = min((t - updated) / gains.period, 1.0)
     ramp = 1.0 / gains.period if share < 1.0 else 0.0  # d(share)/dt
-    d, d1, d2, d3 = series(gains, state, CHANGE, rate, c1, s1)
+    d, d1, d2, d3 = fourier(coefficients, CHANGE, rate, t)
     return (
         v + share * d,
         v1 + share * d1 + ramp * d,
@@ -185,6 +157,8 @@ def close_stride(gains, state, t):
     """At time t (s): learn from the stride just measured, if in full and after the ramp-in,
     then start the next one. The previous change is complete by now (a stride has
     passed); the new one is ramped in from t."""
+    coefficients = blocks(gains, state)
+    learnt, change, sums = coefficients[LEARNT], coefficients[CHANGE], coefficients[SUMS]
     full = state[ACCUMULATED] >= gains.period - 1.5 * gains.timestep
     if full and state[STRIDE_INDEX] >= gains.first_stride:
         keep = 1.0 - gains.forgetting
@@ -192,15 +166,13 @@ def close_stride(gains, state, t):
             scale = (1.0 if k == 0 else 2.0) / gains.period
             weight = keep * lanczos(k, gains.harmonics)
             for row in range(2):
-                learnt, change = slot(gains, LEARNT, row, k), slot(gains, CHANGE, row, k)
-                measured = state[slot(gains, SUMS, row, k)]
-                state[learnt] += state[change]
-                target = weight * (state[learnt] + gains.gain * scale * measured)
-                state[change] = target - state[learnt]
+                learnt[row, k] += change[row, k]
+                target = weight * (learnt[row, k] + gains.gain * scale * sums[row, k])
+                change[row, k] = target - learnt[row, k]
         state[UPDATED] = t
     for k in range(gains.harmonics + 1):
-        state[slot(gains, SUMS, 0, k)] = 0.0
-        state[slot(gains, SUMS, 1, k)] = 0.0
+        sums[0, k] = 0.0
+        sums[1, k] = 0.0
     state[ACCUMULATED] = 0.0
 
 
@@ -210,7 +182,7 @@ def learn(gains, state, t, measured_angle, reference_angle):
     (rad) of time t - lag, against the reference of its time."""
     if gains.kind == NONE:
         return
-    ring = slot(gains, SUMS + 2, 0, 0)  # the reference ring follows the coefficients
+    ring = SCALARS + 6 * (gains.harmonics + 1)  # the reference ring follows the coefficients
     rows = gains.lag + 1
     recorded = int(state[STEPS])
     state[ring + recorded % rows] = reference_angle
@@ -225,12 +197,13 @@ def learn(gains, state, t, measured_angle, reference_angle):
         if state[STRIDE_INDEX] >= 0.0:
             close_stride(gains, state, t)
         state[STRIDE_INDEX] = stride
+    sums = blocks(gains, state)[SUMS]
     phase = 2.0 * math.pi * t_late / gains.period
     c1, s1 = math.cos(phase), math.sin(phase)
     c, s = 1.0, 0.0
-    state[slot(gains, SUMS, 0, 0)] += error * h
+    sums[0, 0] += error * h
     for k in range(1, gains.harmonics + 1):
         c, s = c * c1 - s * s1, s * c1 + c * s1
-        state[slot(gains, SUMS, 0, k)] += error * h * c
-        state[slot(gains, SUMS, 1, k)] += error * h * s
+        sums[0, k] += error * h * c
+        sums[1, k] += error * h * s
     state[ACCUMULATED] += h

@@ -24,6 +24,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from controllers.fourier import fourier
 from controllers.kernel import kernel
 
 DATA = importlib.resources.files("exo") / "data" / "gait_normal_walking.csv"
@@ -78,35 +79,6 @@ def coefficients(pelvic_tilt_deg=10.0, harmonics=HARMONICS):
 def series_starts(coefficients):
     """float64[4]: every series' value at t = 0 (the sum of its cosine coefficients)."""
     return coefficients[:, 0, :].sum(axis=1)
-
-
-@kernel
-def fourier(coefficients, joint, omega, t):
-    """Value and three time derivatives of a Fourier series of base frequency omega.
-
-    The harmonics' cosines and sines come from one cos/sin pair by the angle-addition
-    recurrence.
-    """
-    c1 = math.cos(omega * t)
-    s1 = math.sin(omega * t)
-    c = 1.0
-    s = 0.0
-    value = coefficients[joint, 0, 0]
-    first = 0.0
-    second = 0.0
-    third = 0.0
-    for k in range(1, coefficients.shape[2]):
-        c, s = c * c1 - s * s1, s * c1 + c * s1
-        w = k * omega
-        a = coefficients[joint, 0, k]
-        b = coefficients[joint, 1, k]
-        even = a * c + b * s
-        odd = b * c - a * s
-        value += even
-        first += w * odd
-        second -= w * w * even
-        third -= w * w * w * odd
-    return value, first, second, third
 
 
 @kernel

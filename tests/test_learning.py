@@ -94,7 +94,7 @@ def test_reset_forgets_what_was_learnt():
 
     def learnt():
         gains, state = loop.cfg.controllers[0].learning, loop.state.controllers[0].learning
-        return learning.coefficients(gains, state)[0]
+        return learning.blocks(gains, state)[learning.LEARNT]
 
     assert np.any(learnt() != 0.0)
     loop.reset()
