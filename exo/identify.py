@@ -162,13 +162,11 @@ def parse_parameters(texts, base):
 class Replay:
     """The logged valve current replayed open loop through the scenario's plant."""
 
-    def __init__(self, raw, log, parameters):
+    def __init__(self, raw, log):
         self.raw = scenario.apply_assignments(raw, [f"{DELAY}=0", "sensor.noise.angle=0",
                                                     "sensor.noise.velocity=0",
                                                     "sensor.noise.pressure=0"])  # fmt: skip
         self.log = log
-        self.parameters = parameters
-        self.delay_index = next((i for i, p in enumerate(parameters) if p.key == DELAY), None)
         base = self.scenario({})
         self.timestep = base.timestep
         model = plant.plant_model(base)
@@ -179,26 +177,23 @@ class Replay:
         self.steps = int(math.floor(log.t[-1] / self.timestep + 1e-9)) + 1
         self.grid = np.arange(self.steps) * self.timestep
         held = np.searchsorted(log.t, self.grid, side="right") - 1
-        current = np.where(held >= 0, log.valve_current[np.maximum(held, 0)], 0.0)
-        self.current = current
+        self.current = np.where(held >= 0, log.valve_current[np.maximum(held, 0)], 0.0)
         self.layout = cfg.layout
-        self.reference = cfg.reference
+        self.controls = self._wearer_controls(cfg.reference, model.nu)
 
     def scenario(self, values):
         """The resolved scenario with ``values`` ({key: value}) set."""
         assignments = [f"{key}={float(value)!r}" for key, value in values.items() if key != DELAY]
         return scenario.validate(scenario.apply_assignments(self.raw, assignments))
 
-    def _controls(self, the_scenario, model):
-        """nstep x nu: the logged current on the hip's valve (clamped to the plant's), the
-        wearer's servos on their reference pose, as the closed loop drives them."""
+    def _wearer_controls(self, reference, actuators):
+        """nstep x nu: the wearer's servos on their reference pose, as the closed loop
+        drives them (the valve's column is set per rollout)."""
         layout = self.layout
-        controls = np.zeros((self.steps, model.nu))
-        limit = layout.value[loop.VALVE_LIMIT, 0]
-        controls[:, layout.index[loop.VALVE, 0]] = np.clip(self.current, -limit, limit)
-        if self.reference.periodic:
+        controls = np.zeros((self.steps, actuators))
+        if reference.periodic:
             for k, t in enumerate(self.grid):
-                _, pose = leg_reference(self.reference, 0, t)
+                _, pose = leg_reference(reference, 0, t)
                 for servo in range(layout.servos):
                     offset = 0 if layout.index[loop.SERVO_JOINT, servo] == KNEE else 3
                     lead = layout.value[loop.SERVO_LEAD, servo]
@@ -219,7 +214,10 @@ class Replay:
             mujoco.mj_getState(model, data, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
             models.append(model)
             states.append(state)
-            controls.append(self._controls(the_scenario, model))
+            limit = cfg.layout.value[loop.VALVE_LIMIT, 0]  # the plant's valve, as in the loop
+            control = self.controls.copy()
+            control[:, self.layout.index[loop.VALVE, 0]] = np.clip(self.current, -limit, limit)
+            controls.append(control)
         from exo import native
 
         callback = native.act_dyn() if native.available() else None
@@ -255,7 +253,8 @@ def identify(raw, log, texts):
     scenario dict, the simulated measurements at the fit, warnings)."""
     base = scenario.validate(raw)
     parameters = parse_parameters(texts, base)
-    replay = Replay(raw, log, parameters)
+    replay = Replay(raw, log)
+    delay_index = next((i for i, p in enumerate(parameters) if p.key == DELAY), None)
     theta_scale, pressure_scale = _weights(log)
     plant_parameters = [i for i, p in enumerate(parameters) if p.key != DELAY]
 
@@ -263,10 +262,10 @@ def identify(raw, log, texts):
         return {p.key: p.start + p.scale * x[i] for i, p in enumerate(parameters)}
 
     def delay_of(x):
-        if replay.delay_index is None:
+        if delay_index is None:
             return base.sensor.delay
-        p = parameters[replay.delay_index]
-        return p.start + p.scale * x[replay.delay_index]
+        p = parameters[delay_index]
+        return p.start + p.scale * x[delay_index]
 
     def residuals_of(angle, pressure, delay):
         theta, p = replay.measured(angle, pressure, delay)
@@ -291,13 +290,13 @@ def identify(raw, log, texts):
         return [cache[key] for key in keys]
 
     x0 = np.zeros(len(parameters))
-    if replay.delay_index is not None:  # the delay first, by a grid over its bounds
-        p = parameters[replay.delay_index]
+    if delay_index is not None:  # the delay first, by a grid over its bounds
+        p = parameters[delay_index]
         ((angle, pressure),) = simulate([values_of(x0)])
         step = min(replay.timestep, float(np.min(np.diff(log.t)))) / 2
         grid = np.arange(p.low, p.high + step / 2, step)
         costs = [np.sum(residuals_of(angle, pressure, d) ** 2) for d in grid]
-        x0[replay.delay_index] = (grid[int(np.argmin(costs))] - p.start) / p.scale
+        x0[delay_index] = (grid[int(np.argmin(costs))] - p.start) / p.scale
     lower = np.array([(p.low - p.start) / p.scale for p in parameters])
     upper = np.array([(p.high - p.start) / p.scale for p in parameters])
     x0 = np.clip(x0, lower, upper)
@@ -318,8 +317,8 @@ def identify(raw, log, texts):
         columns = np.zeros((base_residual.size, len(parameters)))
         for column, i in enumerate(plant_parameters, start=1):
             columns[:, i] = (residuals_of(*runs[column], delay_of(x)) - base_residual) / steps[i]
-        if replay.delay_index is not None:
-            i = replay.delay_index
+        if delay_index is not None:
+            i = delay_index
             moved = x.copy()
             moved[i] += steps[i]
             columns[:, i] = (residuals_of(*runs[0], delay_of(moved)) - base_residual) / steps[i]
@@ -377,14 +376,13 @@ def identify(raw, log, texts):
         "parameters": result,
         "residual_rms": rms,
         "samples": int(n),
-        "rollouts": None,
+        "rollouts": int(fit.nfev + (fit.njev or 0) * (1 + len(plant_parameters))),
         "optimizer": {
             "status": fit.message,
             "evaluations": int(fit.nfev),
             "jacobians": int(fit.njev or 0),
-        },  # fmt: skip
+        },
     }
-    summary["rollouts"] = int(fit.nfev + (fit.njev or 0) * (1 + len(plant_parameters)))
     new_raw = scenario.apply_assignments(raw, [f"{k}={float(v)!r}" for k, v in identified.items()])
     return summary, new_raw, (theta_fit, pressure_fit), warnings
 
