@@ -4,8 +4,8 @@ A compiled plant depends on every setting but the controller's, the reference's,
 scoring's and the run's own (duration, log rate, seed, backend, description), less the
 sections a domain's plant reads (its ``PLANT_READS``: the treadmill's belt is matched to the
 gait): the cache key is all the others, so a new plant section can never reuse a stale
-model. The
-controller's nominal load is keyed the same way, with the controller's beliefs added.
+model. The controller's nominal load is keyed the same way, with the controller's beliefs
+added.
 """
 
 import functools
