@@ -18,16 +18,8 @@ import dataclasses
 from collections.abc import Callable
 from typing import NamedTuple
 
-from pydantic import BaseModel, ConfigDict
-
-from controllers.load import LoadModel
-from controllers.servo_model import ServoModel
-
-
-class Settings(BaseModel):
-    """A settings section of a scenario: strict types, no unknown keys, finite numbers."""
-
-    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
+from exo.core.load import LoadModel
+from exo.core.servo_model import ServoModel
 
 
 class Nominal(NamedTuple):
@@ -42,7 +34,7 @@ class Nominal(NamedTuple):
 
 @dataclasses.dataclass(frozen=True)
 class Controller:
-    """A controller kind, as listed in :mod:`controllers.registry`."""
+    """A controller kind, as listed in :mod:`exo.controllers.registry`."""
 
     name: str  # the kind in scenarios (``controller.kind``)
     description: str  # one line

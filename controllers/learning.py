@@ -42,9 +42,9 @@ from typing import Literal, NamedTuple
 import numpy as np
 from pydantic import Field
 
-from controllers.base import Settings
-from controllers.fourier import fourier
-from controllers.kernel import kernel
+from exo.core.fourier import fourier
+from exo.core.kernel import kernel
+from exo.core.settings import Settings
 
 NONE, STRIDE = 0, 1
 KINDS = {"none": NONE, "stride": STRIDE}

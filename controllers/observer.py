@@ -19,9 +19,9 @@ from typing import Annotated, NamedTuple
 import numpy as np
 from pydantic import Field
 
-from controllers.base import Settings
-from controllers.kernel import kernel
-from controllers.servo_model import orifice_step
+from exo.core.kernel import kernel
+from exo.core.servo_model import orifice_step
+from exo.core.settings import Settings
 
 OPTIMAL_GAIN_DELAY_PRODUCT = 0.37  # L1*D near 1/e gives the fastest non-oscillating error decay
 MIN_DELAY_FOR_GAIN = 0.01  # s: the default gain at delay 0 is 0.37/0.01 = 37 1/s
@@ -158,7 +158,7 @@ def observer_step(
     angle measurement (rad).
 
     Semi-implicit Euler as the plant is integrated: the pressure first, its orifice flow
-    implicit (:func:`controllers.servo_model.orifice_step`), the velocity from the new
+    implicit (:func:`exo.core.servo_model.orifice_step`), the velocity from the new
     pressure (the actuator's ``actearly``) with the damping implicit, then the angle from
     the new velocity.
     """

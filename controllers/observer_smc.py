@@ -1,21 +1,27 @@
 """The paper's proposal: the sliding-mode controller on the delayed-output observer's states.
 
-Each step the SMC (:mod:`controllers.smc`) computes the valve current from the observer's
+Each step the SMC (:mod:`exo.controllers.smc`) computes the valve current from the observer's
 estimate of (angle, velocity, load pressure) and the load model's inertia and load at that
-estimate; the observer (:mod:`controllers.observer`) then advances its estimate with that
+estimate; the observer (:mod:`exo.controllers.observer`) then advances its estimate with that
 current and the late angle measurement.
 """
 
 from typing import NamedTuple
 
-from controllers import learning, observer
-from controllers.base import Controller
-from controllers.kernel import kernel
-from controllers.learning import LearningGains, LearningSettings
-from controllers.load import LoadModel, hip_load
-from controllers.observer import ObserverGains, ObserverSettings, observer_step
-from controllers.servo_model import ServoModel
-from controllers.smc import SlidingModeGains, SmcSettings, sliding_mode_current, sliding_mode_gains
+from exo.controllers import learning, observer
+from exo.controllers.base import Controller
+from exo.controllers.learning import LearningGains, LearningSettings
+from exo.controllers.observer import ObserverGains, ObserverSettings, observer_step
+from exo.controllers.smc import (
+    SlidingModeGains,
+    SmcSettings,
+    sliding_mode_current,
+    sliding_mode_gains,
+)
+
+from exo.core.kernel import kernel
+from exo.core.load import LoadModel, hip_load
+from exo.core.servo_model import ServoModel
 
 
 class ObserverSmcGains(NamedTuple):
@@ -35,7 +41,7 @@ class ObserverState(NamedTuple):
     estimate: object  # float64[3]
     history: object  # float64[n]
     cursor: object  # int64[2]: samples recorded, the newest one's slot
-    learning: object  # float64[n]: the stride learning's state (controllers.learning)
+    learning: object  # float64[n]: the stride learning's state (exo.controllers.learning)
 
 
 def gains(settings, nominal):

@@ -7,9 +7,10 @@ environment.
 
 from typing import NamedTuple
 
-from controllers.base import Controller, no_state
-from controllers.kernel import kernel
-from controllers.signals import Signal, SignalSettings, evaluate, signal
+from exo.controllers.base import Controller, no_state
+
+from exo.core.kernel import kernel
+from exo.core.signals import Signal, SignalSettings, evaluate, signal
 
 
 class OpenLoopGains(NamedTuple):

@@ -9,10 +9,11 @@ wind up. ``integral`` is a 1-element array holding the error integral (rad s).
 from typing import NamedTuple
 
 import numpy as np
+from exo.controllers.base import Controller
 from pydantic import Field
 
-from controllers.base import Controller, Settings
-from controllers.kernel import kernel
+from exo.core.kernel import kernel
+from exo.core.settings import Settings
 
 
 class PidSettings(Settings):

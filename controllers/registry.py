@@ -1,12 +1,12 @@
 """The controllers by kind: the one place their names are listed.
 
-``CONTROLLERS`` maps ``controller.kind`` to a :class:`controllers.base.Controller`; the
+``CONTROLLERS`` maps ``controller.kind`` to a :class:`exo.controllers.base.Controller`; the
 scenario schema takes its kinds and settings sections from here. :func:`step` runs one
 controller step, chosen by the type of its gains: in Python by a dictionary, in the
-compiled loop by specialisation on that type (:mod:`exo.native`).
+compiled loop by specialisation on that type (:mod:`exo.sim.native`).
 """
 
-from controllers import observer_smc, open_loop, pid, smc
+from exo.controllers import observer_smc, open_loop, pid, smc
 
 CONTROLLERS = {
     controller.name: controller
@@ -34,5 +34,5 @@ def sections():
 
 
 def step(gains, state, t, measured, reference, pose):
-    """One step of the controller whose gains these are; see :mod:`controllers.base`."""
+    """One step of the controller whose gains these are; see :mod:`exo.controllers.base`."""
     return STEPS[type(gains)](gains, state, t, measured, reference, pose)

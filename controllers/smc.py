@@ -21,12 +21,13 @@ uncompensated case, whose delay margin is a few milliseconds.
 
 from typing import Literal, NamedTuple
 
+from exo.controllers.base import Controller, no_state
 from pydantic import Field
 
-from controllers.base import Controller, Settings, no_state
-from controllers.kernel import kernel
-from controllers.load import LoadModel, hip_load
-from controllers.servo_model import ServoModel, valve_current_for
+from exo.core.kernel import kernel
+from exo.core.load import LoadModel, hip_load
+from exo.core.servo_model import ServoModel, valve_current_for
+from exo.core.settings import Settings
 
 SATURATION = 0  # boundary-layer switching sat(S/Phi)
 SIGN = 1  # discontinuous switching sgn(S)

@@ -2,6 +2,6 @@
 
 import sys
 
-from exo import cli
+from exo.tools import cli
 
 sys.exit(cli.main())

@@ -4,7 +4,7 @@
   is the piston friction b*R^2 = 850 * 0.06^2 = 3.06 N m s/rad.
 
   The hip actuator is a user-dynamics actuator whose activation is the load pressure P_L.
-  exo.domains.bench rewrites its parameters (dynprm, gain, ranges), the joint damping, the rotor
+  exo.sim.domains.bench rewrites its parameters (dynprm, gain, ranges), the joint damping, the rotor
   inertia and the sensors' delay from the scenario; the values here are the paper's Table 1.
 -->
 <mujoco model="paper_bench">

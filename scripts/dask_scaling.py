@@ -12,7 +12,7 @@ import tempfile
 
 from distributed import LocalCluster
 
-from exo import tune
+from exo.tools import tune
 
 CONDITIONS = ("sensor.delay=0.2,0.8,1.5", "plant.leg_mass_scale=0.8,1.2")
 

@@ -15,7 +15,7 @@ import argparse
 
 import numpy as np
 
-from exo import batch, scenario
+from exo.sim import batch, scenario
 
 DELAYS = (0.5, 1.5)
 CASES = {

@@ -13,7 +13,8 @@ import argparse
 import csv
 import pathlib
 
-from exo import files, metrics, scenario, simulation
+from exo.sim import metrics, scenario, simulation
+from exo.tools import files
 
 DELAYS = (0.0, 0.2, 0.5, 0.8, 1.0, 1.5)
 CASES = {

@@ -20,7 +20,8 @@ import argparse
 import csv
 import pathlib
 
-from exo import files, metrics, plots, scenario, simulation
+from exo.sim import metrics, scenario, simulation
+from exo.tools import files, plots
 
 DELAYS = (0.2, 0.5, 0.8, 1.0, 1.5)
 REFERENCES = {

@@ -17,7 +17,7 @@ import argparse
 
 import numpy as np
 
-from exo import metrics, scenario, simulation
+from exo.sim import metrics, scenario, simulation
 
 REVERSAL_WINDOW = 0.05  # s either side of a reference velocity reversal
 FINE = ["timestep=1e-5", "controller.period=1e-4"]

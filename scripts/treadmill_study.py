@@ -20,8 +20,9 @@ import pathlib
 
 import numpy as np
 
-from exo import batch, files, plots, scenario
-from exo.domains import treadmill
+from exo.sim import batch, scenario
+from exo.sim.domains import treadmill
+from exo.tools import files, plots
 
 DELAYS = (0.0, 0.5, 1.0, 1.5)
 OBSERVER = ["controller.kind=observer-smc"]

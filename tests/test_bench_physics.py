@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from exo import plant, scenario, simulation
-from exo.actuator import hydraulic_callback
+from exo.physics.actuator import hydraulic_callback
+from exo.sim import plant, scenario, simulation
 
 AMPLITUDE_V = 0.5
 FREQUENCY_HZ = 2.0

@@ -95,7 +95,7 @@ def test_show_prints_a_resolved_scenario_that_loads_again(tmp_path):
     assert result.returncode == 0, result.stderr
     path = tmp_path / "resolved.toml"
     path.write_text(result.stdout)
-    from exo import scenario
+    from exo.sim import scenario
 
     resolved = scenario.load(str(path))
     assert resolved.sensor.delay == 0.8

@@ -5,13 +5,13 @@ import math
 
 import numpy as np
 import pytest
+from exo.controllers import observer
+from exo.controllers.observer import ObserverGains, observer_step, past_angle
+from exo.controllers.pid import PidGains, pid_current
+from exo.controllers.smc import SATURATION, SlidingModeGains, sliding_mode_current
 from scipy.integrate import solve_ivp
 
-from controllers import observer
-from controllers.observer import ObserverGains, observer_step, past_angle
-from controllers.pid import PidGains, pid_current
-from controllers.smc import SATURATION, SlidingModeGains, sliding_mode_current
-from exo.hydraulics import HydraulicParameters
+from exo.physics.hydraulics import HydraulicParameters
 
 INERTIA = 0.06
 HYDRAULICS = HydraulicParameters(max_valve_current=1e3)  # no saturation in these checks

@@ -7,7 +7,7 @@ import pytest
 from absl.testing import absltest
 from dm_env import StepType, test_utils
 
-from exo import env, scenario, simulation
+from exo.sim import env, scenario, simulation
 
 
 @pytest.fixture(scope="module")

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from exo import gait
+from exo.physics import gait
 
 TILT = 10.0
 COEFFICIENTS = gait.coefficients(TILT)
@@ -110,7 +110,7 @@ def test_every_joint_stays_within_a_fifth_of_a_degree_rms_of_the_data(joint, col
 def test_the_default_stride_is_the_datas_cadence():
     import re
 
-    from exo import references, scenario
+    from exo.sim import references, scenario
 
     header = gait.DATA.read_text().split("percent_gait")[0]
     cadence = float(re.search(r"Cadence ([0-9.]+)", header).group(1))  # strides per second

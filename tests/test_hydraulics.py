@@ -5,7 +5,7 @@ import math
 import pytest
 from pydantic import ValidationError
 
-from exo.hydraulics import HydraulicParameters, pressure_rate, spool_stroke, valve_flow
+from exo.physics.hydraulics import HydraulicParameters, pressure_rate, spool_stroke, valve_flow
 
 BENCH_INERTIA = 0.06  # kg m^2
 

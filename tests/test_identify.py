@@ -10,7 +10,8 @@ import pathlib
 
 import pytest
 
-from exo import cli, identify, scenario
+from exo.sim import scenario
+from exo.tools import cli, identify
 
 RIG_LOG = pathlib.Path(__file__).parent.parent / "scripts" / "rig_log.py"
 _spec = importlib.util.spec_from_file_location("rig_log", RIG_LOG)

@@ -4,9 +4,9 @@ is not periodic, and a reset that forgets what was learnt."""
 
 import numpy as np
 import pytest
+from exo.controllers import learning
 
-from controllers import learning
-from exo import batch, scenario, simulation
+from exo.sim import batch, scenario, simulation
 
 STRIDE = 1.175  # s, hip-gait's
 

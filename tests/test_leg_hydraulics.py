@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from exo import scenario, simulation
+from exo.sim import scenario, simulation
 
 THIRTY_DEGREES = math.radians(30.0)
 

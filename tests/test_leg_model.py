@@ -8,9 +8,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from controllers.load import LEG, LoadModel, hip_load
-from exo import anthropometry, leg, scenario
-from exo.domains import hip_exo
+from exo.core.load import LEG, LoadModel, hip_load
+from exo.physics import anthropometry, leg
+from exo.sim import scenario
+from exo.sim.domains import hip_exo
 
 SUBJECTS = [
     ("winter", 1.60, 55.0, {"thigh": "thigh", "shank": "shank(leg)", "foot": "foot"}),

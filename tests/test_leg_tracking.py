@@ -6,7 +6,7 @@ at 1.1 s): RMS 0.12 deg at delays 0, 0.5 and 1.5 s with the load model; without 
 
 import pytest
 
-from exo import metrics, scenario, simulation
+from exo.sim import metrics, scenario, simulation
 
 RMS_LIMIT_DEG = 0.25
 

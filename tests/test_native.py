@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from exo import native, scenario, simulation
+from exo.sim import native, scenario, simulation
 
 pytestmark = pytest.mark.skipif(not native.available(), reason="numba unavailable")
 

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from exo import batch, native, scenario, simulation
+from exo.sim import batch, native, scenario, simulation
 
 needs_numba = pytest.mark.skipif(not native.available(), reason="numba unavailable")
 

@@ -4,7 +4,7 @@ uncompensated SMC fails at every delay, and the printed gains do not move the pl
 import numpy as np
 import pytest
 
-from exo import metrics, scenario, simulation
+from exo.sim import metrics, scenario, simulation
 
 DELAYS = (0.2, 0.5, 0.8, 1.0, 1.5)
 SINE = ["reference.kind=sine", "reference.amplitude=0.35", "reference.frequency=1.0"]

@@ -5,11 +5,11 @@ import typing
 
 import numpy as np
 import pytest
+from exo.controllers import registry
 
-from controllers import registry
-from controllers.signals import SIGNAL_KINDS
-from exo import plant, references, scenario, simulation
-from exo.domains import DOMAINS, parts
+from exo.core.signals import SIGNAL_KINDS
+from exo.sim import plant, references, scenario, simulation
+from exo.sim.domains import DOMAINS, parts
 
 
 def schema_kinds(model, field):

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from exo import plant, scenario, simulation
+from exo.sim import plant, scenario, simulation
 
 FRICTION_N = 500.0  # at the piston
 VOLTS = 0.05

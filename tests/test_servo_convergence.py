@@ -8,8 +8,14 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from exo import actuator, metrics, scenario, simulation
-from exo.hydraulics import HydraulicParameters, load_pressure_step, pressure_rate, valve_flow
+from exo.physics import actuator
+from exo.physics.hydraulics import (
+    HydraulicParameters,
+    load_pressure_step,
+    pressure_rate,
+    valve_flow,
+)
+from exo.sim import metrics, scenario, simulation
 
 
 def bench(amplitude, frequency, *assignments):

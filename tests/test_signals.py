@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from controllers.signals import CHIRP, CONSTANT, SINE, STEP, Signal, evaluate
+from exo.core.signals import CHIRP, CONSTANT, SINE, STEP, Signal, evaluate
 
 SIGNALS = {
     "step": Signal(STEP, 0.5, 0.0, 0.0, 1.0, 0.2, 40.0, 0.1),

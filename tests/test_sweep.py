@@ -7,7 +7,7 @@ import subprocess
 import sys
 import time
 
-from exo import sweep
+from exo.tools import sweep
 
 
 def exo(*args):

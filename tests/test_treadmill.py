@@ -12,8 +12,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from exo import env, gait, metrics, plant, references, scenario, simulation
-from exo.domains import treadmill
+from exo.physics import gait
+from exo.sim import env, metrics, plant, references, scenario, simulation
+from exo.sim.domains import treadmill
 
 SETTLED_STRIDES = 3  # the strides before the checks
 

@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from exo import scenario
+from exo.sim import scenario
 
 SMALL = [
     "--set", "duration=1.6",

@@ -7,7 +7,7 @@ import sys
 import imageio.v2 as imageio
 import pytest
 
-from exo import video
+from exo.tools import video
 
 
 def exo(*args):

@@ -7,7 +7,7 @@
     ankle  foot relative to shank, dorsiflexion positive      (the wearer: a stiff position servo)
 
   The numbers here are those of a 1.75 m, 75 kg subject from Winter's tables (see
-  exo/anthropometry.py); exo.leg rescales every segment, mass and inertia for the subject of a
+  exo/physics/anthropometry.py); exo.physics.leg rescales every segment, mass and inertia for the subject of a
   scenario through MjSpec and rewrites the hydraulic actuator from the scenario's hydraulics.
   Nothing collides: the stand holds the foot clear of the floor.
 -->

@@ -27,7 +27,7 @@
     <light pos="0.5 -1.5 2.5" dir="-0.2 0.6 -1" diffuse=".6 .6 .6" castshadow="true"/>
     <geom name="floor" type="plane" size="3 3 .05" pos="0 0 -.12" material="floor" contype="0"
           conaffinity="0"/>
-    <!-- the belt: top surface at z = 0; exo.domains.treadmill sets its surfacevel (-v 0 0) -->
+    <!-- the belt: top surface at z = 0; exo.sim.domains.treadmill sets its surfacevel (-v 0 0) -->
     <geom name="belt" type="box" size=".8 .3 .02" pos="0 0 -.02" material="belt" contype="0"
           conaffinity="1" condim="3" friction="1 0.005 0.0001" surfacevel="-1.3 0 0"/>
     <geom name="deck" type="box" size=".85 .36 .05" pos="0 0 -.07" material="frame" contype="0"

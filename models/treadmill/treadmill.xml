@@ -9,7 +9,7 @@
     ankle  foot relative to shank, dorsiflexion positive   (the wearer: a position servo)
   and the pelvis slide (m, up positive, 0 with the legs straight and the soles on the belt).
 
-  The numbers are those of a 1.75 m, 75 kg subject from Winter's tables; exo.domains.treadmill
+  The numbers are those of a 1.75 m, 75 kg subject from Winter's tables; exo.sim.domains.treadmill
   rescales every segment, the head-arms-trunk mass on the pelvis, the feet's contact capsules,
   the harness, the belt speed and the hydraulic actuators from the scenario through MjSpec.
   Only the heel and toe capsules of the feet collide, with the belt (contype 1 against its

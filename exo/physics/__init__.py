@@ -1,0 +1,1 @@
+"""The physics: the hydraulic servo, its MuJoCo actuator, the leg's segments and the gait."""

@@ -1,0 +1,293 @@
+"""Hydraulics of the rotary servo: the parameters (the paper's Table 1 by default) and the
+per-step update of its states (``docs/physics.md`` §1, §2 and §7).
+
+The paper's load-pressure model:
+
+    Q_L  = Cd*w*x_v*sqrt(max(0, Ps - sgn(x_v)*P_L) / rho)
+    P_L' = gamma*(Q_L - Omega1*R*omega - Ct*P_L),   gamma = 2*(1 + eta^2)*beta_e/Vt
+    x_v  = Kv*u,  or  tau_v*x_v' = Kv*u - x_v  with spool dynamics
+
+P_L lives in [-eta*Ps, Ps] (both chamber pressures within [0, Ps]). The two-chamber model
+integrates the chamber pressures P1 and P2 through a laminar-turbulent orifice instead.
+
+Near the orifice's zero the flow is stiff: explicit Euler at 1e-4 s overshoots and
+alternates once Ps - sgn(u)*P_L falls below about (dt*H*|u|/4)^2 (0.78 MPa at 10 V). So the
+update over a step is backward Euler with the hip velocity held, solved in closed form for
+the load-pressure model (a quadratic in sqrt(Ps - sgn(u)*P_new)) and by a monotone Newton
+iteration per chamber for the two-chamber model; the spool's first-order lag is integrated
+exactly. MuJoCo's Euler step then applies exactly that change.
+"""
+
+import math
+from typing import Literal
+
+from pydantic import ConfigDict, Field, model_validator
+
+from exo.core.kernel import kernel
+from exo.core.servo_model import ServoModel, orifice_step, pressure_drop
+from exo.core.settings import Settings
+
+NEWTON_ITERATIONS = 8  # at most, per chamber and step (about 2 are needed)
+NEWTON_TOLERANCE = 100.0  # Pa, of the last step: convergence is quadratic, what remains is << 1 Pa
+MIN_VOLUME = 0.05  # of a chamber's volume: the dead volume it never goes below
+
+
+class HydraulicParameters(Settings):
+    """Physical parameters of valve and cylinder (SI units); defaults are the paper's Table 1."""
+
+    model_config = ConfigDict(frozen=True)
+
+    area_1: float = Field(2.4e-4, gt=0, description="effective area of chamber 1 (Omega1), m^2")
+    area_2: float = Field(4.9e-4, gt=0, description="effective area of chamber 2 (Omega2), m^2")
+    radius: float = Field(0.06, gt=0, description="radius of the curved cylinder (R), m")
+    viscous_friction: float = Field(
+        850.0, ge=0, description="viscous friction of the piston (b), N/(m/s)"
+    )
+    bulk_modulus: float = Field(7.45e8, gt=0, description="effective bulk modulus of oil, Pa")
+    volume_1: float = Field(2.09e-5, gt=0, description="volume of chamber 1 (V1), m^3")
+    volume_2: float = Field(6.96e-5, gt=0, description="volume of chamber 2 (V2), m^3")
+    leakage: float = Field(8e-13, ge=0, description="leakage coefficient (Ct), m^3/(Pa s)")
+    supply_pressure: float = Field(5e6, gt=0, description="supply pressure (Ps), Pa")
+    density: float = Field(850.0, gt=0, description="oil density (rho), kg/m^3")
+    discharge_coefficient: float = Field(
+        0.8, gt=0, le=1, description="orifice discharge coefficient (Cd)"
+    )
+    area_gradient: float = Field(1.2e-2, gt=0, description="orifice area gradient (w), m")
+    valve_gain: float = Field(1.26e-4, gt=0, description="spool stroke per input (Kv), m/V")
+    max_valve_current: float = Field(10.0, gt=0, description="valve input limit, V")
+    spool_time_constant: float = Field(
+        0.0, ge=0, description="first-order spool lag (tau_v), s; 0 = none, as in the paper"
+    )
+    model: Literal["load-pressure", "two-chamber"] = Field(
+        "load-pressure",
+        description="load-pressure: the paper's P_L model; two-chamber: chamber pressures "
+        "P1, P2 with a laminar-turbulent orifice, cavitation and relief",
+    )
+    tank_pressure: float = Field(0.0, ge=0, description="return line pressure (Pt), Pa")
+    laminar_pressure: float = Field(
+        1e5, gt=0, description="two-chamber orifice's laminar-turbulent transition (p_cr), Pa"
+    )
+    relief_pressure: float = Field(
+        0.0, ge=0, description="two-chamber: the chambers' relief pressure, Pa; 0 = the supply"
+    )
+    coulomb_friction: float = Field(
+        0.0, ge=0, description="Coulomb friction of the piston seals, N (at the piston)"
+    )
+
+    @model_validator(mode="after")
+    def _pressures_ordered(self):
+        if self.tank_pressure >= self.supply_pressure:
+            raise ValueError("the tank pressure must lie below the supply pressure")
+        if self.relief_pressure and self.relief_pressure < self.supply_pressure:
+            raise ValueError("the relief pressure must not lie below the supply pressure")
+        return self
+
+    @property
+    def relief(self):
+        """The chambers' relief pressure, Pa."""
+        return self.relief_pressure or self.supply_pressure
+
+    @property
+    def chamber_orifice_coefficient(self):
+        """Cd*w*sqrt(2/rho): a metering edge's flow per stroke and sqrt(pressure drop)."""
+        return self.discharge_coefficient * self.area_gradient * math.sqrt(2.0 / self.density)
+
+    def null_pressures(self, load_pressure=0.0):
+        """(P1, P2) at rest with P1 - eta*P2 = ``load_pressure`` (Pa) and P1 + P2 = Ps + Pt:
+        the mean pressure of a closed, symmetric valve's null (``docs/physics.md`` §7)."""
+        total = self.supply_pressure + self.tank_pressure
+        chamber_2 = (total - load_pressure) / (1.0 + self.eta)
+        return total - chamber_2, chamber_2
+
+    @property
+    def eta(self):
+        """Area ratio Omega2/Omega1."""
+        return self.area_2 / self.area_1
+
+    @property
+    def gamma(self):
+        """Pressure stiffness 2*(1 + eta^2)*beta_e/Vt, Pa/m^3."""
+        return 2.0 * (1.0 + self.eta**2) * self.bulk_modulus / (self.volume_1 + self.volume_2)
+
+    @property
+    def displacement(self):
+        """Omega1*R: torque per load pressure (N m/Pa), flow per hip speed (m^3/rad)."""
+        return self.area_1 * self.radius
+
+    @property
+    def damping(self):
+        """b*R^2, the piston friction as a hip damping, N m s/rad."""
+        return self.viscous_friction * self.radius**2
+
+    @property
+    def orifice_coefficient(self):
+        """Cd*w/sqrt(rho): flow per spool stroke and sqrt(pressure drop)."""
+        return self.discharge_coefficient * self.area_gradient / math.sqrt(self.density)
+
+    @property
+    def psi1(self):
+        """gamma*Omega1*R, Pa/rad."""
+        return self.gamma * self.displacement
+
+    @property
+    def psi2(self):
+        """gamma*Ct, 1/s."""
+        return self.gamma * self.leakage
+
+    @property
+    def flow_gain(self):
+        """H = gamma*Cd*w*Kv/sqrt(rho)."""
+        return self.gamma * self.orifice_coefficient * self.valve_gain
+
+    @property
+    def min_pressure(self):
+        """The lowest load pressure (chamber 1 empty, chamber 2 at supply, or at relief in
+        the two-chamber model), Pa."""
+        if self.model == "two-chamber":
+            return -self.eta * self.relief
+        return -self.eta * self.supply_pressure
+
+    @property
+    def max_pressure(self):
+        """The highest load pressure: the supply (the relief in the two-chamber model), Pa."""
+        return self.relief if self.model == "two-chamber" else self.supply_pressure
+
+    @property
+    def peak_torque(self):
+        """Ps*Omega1*R, N m."""
+        return self.supply_pressure * self.displacement
+
+    def phi1(self, inertia):
+        """b*R^2/J, 1/s."""
+        return self.damping / inertia
+
+    def phi2(self, inertia):
+        """Omega1*R/J."""
+        return self.displacement / inertia
+
+    def natural_frequency(self, inertia):
+        """Hydraulic natural frequency sqrt(phi2*psi1) of the linearised servo, rad/s."""
+        return math.sqrt(self.phi2(inertia) * self.psi1)
+
+    def servo_model(self):
+        """The servo coefficients a controller assumes for these hydraulics."""
+        return ServoModel(
+            damping=self.damping,
+            displacement=self.displacement,
+            psi1=self.psi1,
+            psi2=self.psi2,
+            flow_gain=self.flow_gain,
+            supply_pressure=self.supply_pressure,
+            min_pressure=self.min_pressure,
+            max_valve_current=self.max_valve_current,
+        )
+
+
+@kernel
+def valve_flow(spool_stroke, pressure, supply_pressure, orifice_coefficient):
+    """Load flow Q_L (m^3/s) through the valve at spool stroke x_v (m), load pressure P_L (Pa)."""
+    return (
+        orifice_coefficient
+        * spool_stroke
+        * math.sqrt(pressure_drop(spool_stroke, pressure, supply_pressure))
+    )
+
+
+@kernel
+def pressure_rate(flow, hip_velocity, pressure, gamma, displacement, leakage):
+    """dP_L/dt (Pa/s) from the load flow (m^3/s) and the hip velocity (rad/s)."""
+    return gamma * (flow - displacement * hip_velocity - leakage * pressure)
+
+
+@kernel
+def spool_stroke(stroke, valve_current, valve_gain, decay):
+    """The first-order spool's stroke (m) one step on, integrated exactly: ``decay`` is
+    exp(-dt/tau_v)."""
+    target = valve_gain * valve_current
+    return target + (stroke - target) * decay
+
+
+@kernel
+def load_pressure_step(pressure, hip_velocity, stroke, dt, gamma, orifice_coefficient,
+                       supply_pressure, displacement, leakage):  # fmt: skip
+    """P_L (Pa) after ``dt`` (s), the stiff orifice flow implicit (backward Euler), the
+    piston's motion and the leakage explicit, the hip velocity held:
+
+        P_new = P + dt*gamma*(Q_L(P_new) - Omega1*R*omega - Ct*P)
+
+    solved in closed form by :func:`exo.core.servo_model.orifice_step`.
+    """
+    stiffness = dt * gamma
+    explicit = pressure - stiffness * (displacement * hip_velocity + leakage * pressure)
+    opening = stiffness * orifice_coefficient * abs(stroke)
+    return orifice_step(explicit, opening, supply_pressure, 1.0 if stroke >= 0.0 else -1.0)
+
+
+@kernel
+def orifice(drop, laminar_pressure):
+    """Simscape's laminar-turbulent orifice g(dp) = dp/(dp^2 + p_cr^2)^(1/4) (times
+    Cd*w*|x_v|*sqrt(2/rho) the flow, m^3/s) and dg/d(dp); reverse flow for dp < 0."""
+    laminar = laminar_pressure * laminar_pressure
+    square = drop * drop + laminar
+    inverse = 1.0 / (square * math.sqrt(math.sqrt(square)))  # (dp^2 + p_cr^2)^(-5/4)
+    return drop * square * inverse, (0.5 * drop * drop + laminar) * inverse
+
+
+@kernel
+def chamber_pressure(pressure, other, stiffness, opening, source, piston_flow, leakage,
+                     laminar_pressure, relief):  # fmt: skip
+    """One chamber's pressure (Pa) after a step: the root of the backward-Euler equation
+
+        F(x) = x - P - k*(q*g(source - x) - m - Ct*(x - P_other)) = 0
+
+    k = dt*beta_e/V(theta) (Pa/m^3); q = Cd*w*|x_v|*sqrt(2/rho); ``source`` the port the
+    spool opens the chamber to (supply or tank), so q*g(source - x) is the flow into it (g is
+    odd: reverse flow when the chamber is above its source); m the piston's flow out of the
+    chamber; P_other the other chamber's pressure in the (weak) internal leakage. F
+    increases with x; Newton starts from the root with a purely turbulent orifice (|g| <=
+    sqrt|dp|), which lies on the outer side of the root, so it converges monotonically.
+    Clipped to [0, relief]: cavitation and the relief valve.
+    """
+    a = 1.0 + stiffness * leakage
+    b = stiffness * opening
+    c = source - pressure + stiffness * piston_flow + stiffness * leakage * (source - other)
+    magnitude = abs(c)
+    y = 2.0 * magnitude / (b + math.sqrt(b * b + 4.0 * a * magnitude)) if magnitude > 0.0 else 0.0
+    x = source - y * y if c >= 0.0 else source + y * y
+    if opening > 0.0:
+        for _ in range(NEWTON_ITERATIONS):
+            flow, slope = orifice(source - x, laminar_pressure)
+            residual = (
+                x - pressure - stiffness * (opening * flow - piston_flow - leakage * (x - other))
+            )
+            step = residual / (1.0 + stiffness * (opening * slope + leakage))
+            x -= step
+            if abs(step) < NEWTON_TOLERANCE:
+                break
+    return min(max(x, 0.0), relief)
+
+
+@kernel
+def chamber_pressures(chamber_1, chamber_2, hip_angle, hip_velocity, stroke, dt,
+                      bulk_modulus, opening_coefficient, supply_pressure, tank_pressure,
+                      volume_1, volume_2, displacement_1, displacement_2, leakage,
+                      laminar_pressure, relief):  # fmt: skip
+    """(P1, P2) in Pa after ``dt`` (s): backward Euler per chamber, angle and velocity held,
+    the internal leakage Gauss-Seidel (chamber 2 sees the new P1). The chamber volumes are
+    V1 + Omega1*R*theta and V2 - Omega2*R*theta, never below MIN_VOLUME of their own."""
+    opening = opening_coefficient * abs(stroke)
+    if stroke >= 0.0:
+        source_1, source_2 = supply_pressure, tank_pressure
+    else:
+        source_1, source_2 = tank_pressure, supply_pressure
+    space_1 = max(volume_1 + displacement_1 * hip_angle, MIN_VOLUME * volume_1)
+    space_2 = max(volume_2 - displacement_2 * hip_angle, MIN_VOLUME * volume_2)
+    new_1 = chamber_pressure(
+        chamber_1, chamber_2, dt * bulk_modulus / space_1, opening, source_1,
+        displacement_1 * hip_velocity, leakage, laminar_pressure, relief,
+    )  # fmt: skip
+    new_2 = chamber_pressure(
+        chamber_2, new_1, dt * bulk_modulus / space_2, opening, source_2,
+        -displacement_2 * hip_velocity, leakage, laminar_pressure, relief,
+    )  # fmt: skip
+    return new_1, new_2

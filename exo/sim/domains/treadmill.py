@@ -1,0 +1,351 @@
+"""The treadmill domain: two legs in the exoskeleton walking on a treadmill in a gait trainer.
+
+``models/treadmill/scene.xml``: the pelvis on a vertical guide over the belt (no fore-aft
+motion, no pitch, as a Lokomat-like trainer holds it), carrying the head, arms and trunk (the
+body mass less both legs, from the same anthropometric table); a body-weight-support
+harness pulling it up with ``wearer.body_weight_support`` times the body weight; both legs
+scaled as the hip-exo leg is (:func:`exo.physics.leg.scale`), each hip a hydraulic servo with its
+own controller, the knees and ankles following the gait through position servos, the right
+leg half a stride behind the left; heel and toe capsules on each foot against a belt whose
+surface moves backwards at ``treadmill.speed`` (MuJoCo's ``surfacevel``). The trainer
+carries the exoskeleton's own weight (MuJoCo's ``gravcomp`` on its bodies), so the feet
+carry the body weight less the harness's support.
+
+The guide's travel is limited (its stops catch a walker whose legs give way). The gait is
+the normative one made treadmill-consistent (:func:`stance_correction`, ``docs/physics.md``
+§9): with the pelvis held, the normative hip and ankle angles would drag the stance foot
+over the belt at a speed that varies by a factor of two through stance, and the swinging
+foot would pass 2 mm over the belt; a few degrees at the hip in stance (the opposite at the
+ankle, so the foot keeps its pitch) make the stance foot move backwards at about one speed,
+which the belt's matches, and a lift of the knee and ankle in swing clears the belt.
+"""
+
+import math
+
+import mujoco
+import numpy as np
+
+from exo.core.load import LEG, NONE, LoadModel, hip_load
+from exo.physics import anthropometry, gait, leg
+from exo.sim import references
+from exo.sim.domains import parts
+
+NAME = "treadmill"
+DESCRIPTION = "two legs in the exoskeleton walking on a treadmill in a gait trainer"
+MODEL = "treadmill/scene.xml"
+PLANT_READS = ("reference",)  # the belt's speed is matched to the gait's
+SIDES = (("left_", "_left"), ("right_", "_right"))
+HIPS = tuple(
+    parts.Hip(f"{p}hip", f"{p}hip", f"{p}hip_angle", f"{p}hip_velocity", f"{p}hip_torque", s)
+    for p, s in SIDES
+)
+SERVOS = tuple(
+    parts.Servo(f"{p}{joint}", f"{p}{joint}", gait_joint, joint, hip, s)
+    for hip, (p, s) in enumerate(SIDES)
+    for joint, gait_joint in (("knee", gait.KNEE), ("ankle", gait.ANKLE))
+)
+GAUGES = (
+    parts.Gauge("left_grf", "grf_left", "N", 2),
+    parts.Gauge("right_grf", "grf_right", "N", 2),
+    parts.Gauge("left_grf", "grf_x_left", "N", 0),
+    parts.Gauge("right_grf", "grf_x_right", "N", 0),
+    parts.Gauge("pelvis_height", "pelvis_height", "m", 2),
+)
+POSED_JOINTS = {
+    **{f"{p}{joint}": (f"{column}{s}", f"{column}_ref{s}") for p, s in SIDES
+       for joint, column in (("hip", "theta"), ("knee", "knee"), ("ankle", "ankle"))},
+    "pelvis": ("pelvis_height", "pelvis_height"),
+}  # fmt: skip
+REFERENCE_HEIGHT = 1.75  # m, the subject the MJCF is drawn for
+HIP_HALF_WIDTH = 0.09  # m for the reference subject
+SOLE_RADIUS = 0.02  # m, the heel and toe capsules
+HEEL_X, TOE_X = -0.03, 0.17  # m ahead of the ankle for the reference subject
+STANCE_WINDOW = (0.03, 0.61)  # of the stride: the foot flat enough to carry weight
+SWING_WINDOW = (0.68, 0.92)  # of the stride: the swing, clear of lift-off and landing
+CLEARANCE = 0.01  # m: the least the swinging sole passes over the belt
+PHASES = 1000  # samples of the stride for the corrections
+HARMONICS = 2 * gait.HARMONICS  # of the corrected gait: a correction is local to its phases
+SMOOTHING = 0.015  # of the stride: the corrections' corners smoothed (Gaussian sigma)
+LIFT_SMOOTHING = 0.03  # of the stride: the swing lift's, gentle as a swing's motion
+ITERATIONS = 12  # at most, of the swing lift on the posed leg
+CLEARANCE_TOLERANCE = 5e-4  # m: what the swinging sole may still lack of CLEARANCE
+STANCE_FORCE = 20.0  # N: a foot carries weight above it (a force plate's contact threshold)
+LIFT_STEP = 1e-4  # rad, for the sole's height per knee and ankle angle
+
+
+def model_parts(scenario):
+    """Both hips, both legs' knee and ankle servos, the wearer's torques, the gauges."""
+    wearers = ()
+    if scenario.wearer.hip_torque_fraction > 0:
+        wearers = tuple(parts.Wearer(f"{p}wearer_hip", hip) for hip, (p, _) in enumerate(SIDES))
+    return parts.Parts(hips=HIPS, servos=SERVOS, wearers=wearers, gauges=GAUGES)
+
+
+def wearer_gain(scenario):
+    """The wearer's hip torque per normative moment, N m per N m/kg."""
+    return scenario.wearer.hip_torque_fraction * scenario.subject.mass
+
+
+def body_weight(subject):
+    """The wearer's weight, N."""
+    return subject.mass * -mujoco.MjModel.from_xml_string("<mujoco/>").opt.gravity[2]
+
+
+def trunk_mass(subject):
+    """Head, arms and trunk: the body mass less both legs, from the same table, kg."""
+    segments = anthropometry.leg(subject.height, subject.mass, subject.table)
+    return subject.mass - 2 * (segments.thigh.mass + segments.shank.mass + segments.foot.mass)
+
+
+def _walker_spec(scenario, leg_mass_scale, exo):
+    spec = parts.load_spec(MODEL, scenario.timestep)
+    subject = scenario.subject
+    k = subject.height / REFERENCE_HEIGHT
+    for hip, (prefix, _) in enumerate(SIDES):
+        segments = leg.scale(spec, subject, leg_mass_scale, exo, scenario.wearer, prefix)
+        side = 1.0 if hip == 0 else -1.0
+        spec.body(f"{prefix}thigh").pos = [0.0, side * HIP_HALF_WIDTH * k, 0.0]
+        height = segments.ankle_height - SOLE_RADIUS * k
+        for name, x in (("heel", HEEL_X), ("toe", TOE_X)):
+            capsule = spec.geom(f"{prefix}{name}")
+            half = 0.5 * abs(capsule.fromto[4] - capsule.fromto[1])
+            capsule.fromto = [x * k, -half, -height, x * k, half, -height]
+            capsule.size[0] = SOLE_RADIUS * k
+        for part in ("exo_link", "exo_cuff"):
+            spec.body(f"{prefix}{part}").gravcomp = 1.0  # the trainer carries the exoskeleton
+    pelvis = spec.body("pelvis")
+    pelvis.pos = [0.0, 0.0, leg.hip_height(subject)]
+    pelvis.mass = trunk_mass(subject)
+    return spec
+
+
+def spec(scenario):
+    """MjSpec of the scenario's plant: both legs, the harness, the belt's speed, the hips'
+    hydraulics and delayed sensors."""
+    result = _walker_spec(scenario, scenario.plant.leg_mass_scale, scenario.plant.exo)
+    the_parts = model_parts(scenario)
+    parts.configure_hips(result, the_parts, scenario.plant.hydraulics)
+    parts.delay_sensors(result, the_parts, scenario.sensor)
+    settings = scenario.treadmill
+    support = scenario.wearer.body_weight_support * body_weight(scenario.subject)
+    harness = result.actuator("harness")
+    harness.biasprm = [support, -settings.harness_stiffness, -settings.harness_damping] + [0] * 7
+    result.geom("belt").surfacevel = [-belt_speed(scenario), 0, 0, 0, 0, 0]
+    return result
+
+
+def nominal_loads(scenario):
+    """Each hip's load model: its nominal leg, or (``load_model = "none"``) the paper's
+    fixed inertia, the nominal leg's standing, and no load. The legs' ground reaction in
+    stance is not in it."""
+    nominal = scenario.controller.nominal
+    model = _walker_spec(scenario, nominal.leg_mass_scale, nominal.exo).compile()
+    loads = []
+    for prefix, _ in SIDES:
+        nominal_leg = leg.leg_model(model, prefix)
+        if scenario.controller.load_model == "leg":
+            loads.append(LoadModel(kind=LEG, leg=nominal_leg, inertia=0.0))
+        else:
+            standing = hip_load(LoadModel(LEG, nominal_leg, 0.0), 0, 0, 0, 0, 0, 0, 0, 0)
+            loads.append(LoadModel(kind=NONE, leg=nominal_leg, inertia=standing[0]))
+    return tuple(loads)
+
+
+_CORRECTIONS = {}  # (height, table, pelvic tilt, amplitude scale) -> _correction(...)
+
+
+class _Foot:
+    """The left foot of the walker with the pelvis held at 0, posed phase by phase."""
+
+    def __init__(self, scenario):
+        self.model = _walker_spec(scenario, 1.0, scenario.plant.exo).compile()
+        self.data = mujoco.MjData(self.model)
+        prefix = SIDES[0][0]
+        self.joints = [
+            self.model.joint(f"{prefix}{n}").qposadr[0] for n in ("hip", "knee", "ankle")
+        ]
+        self.soles = [self.model.geom(f"{prefix}{name}").id for name in ("heel", "toe")]
+        self.hip = self.model.body(f"{prefix}thigh").id
+
+    def pose(self, angles):
+        self.data.qpos[self.joints] = angles
+        mujoco.mj_kinematics(self.model, self.data)
+
+    def lowest(self, angles):
+        """(geom, its lowest point in the geom's frame, that point's height) of the soles."""
+        self.pose(angles)
+        m, d = self.model, self.data
+        bottoms = [d.geom_xpos[g, 2] - m.geom_size[g, 0] for g in self.soles]
+        geom = self.soles[int(np.argmin(bottoms))]
+        local = d.geom_xmat[geom].reshape(3, 3).T @ [0, 0, -m.geom_size[geom, 0]]
+        return geom, local, min(bottoms)
+
+    def point(self, angles, geom, local):
+        """World position of a point fixed in a sole geom."""
+        self.pose(angles)
+        return self.data.geom_xpos[geom] + self.data.geom_xmat[geom].reshape(3, 3) @ local
+
+
+def _smooth(values, sigma=None):
+    """A stride-periodic series smoothed by a Gaussian of ``sigma`` (default SMOOTHING)
+    strides and cut to the
+    HARMONICS, so that its Fourier series (:func:`exo.physics.gait.fit`) is exact."""
+    distance = np.minimum(np.arange(PHASES), PHASES - np.arange(PHASES)) / PHASES
+    kernel = np.exp(-0.5 * (distance / (sigma or SMOOTHING)) ** 2)
+    spectrum = np.fft.fft(values) * np.fft.fft(kernel / kernel.sum())
+    spectrum[HARMONICS + 1 : PHASES - HARMONICS] = 0.0
+    return np.real(np.fft.ifft(spectrum))
+
+
+def _measure(foot, angles):
+    """Per phase of the posed leg: its lowest sole point's speed (m per stride, in the
+    pelvis' frame), the hip's height over it (m), its height at the pelvis' 0 (m), and its
+    rise per knee and per ankle angle (m/rad)."""
+    step = 1.0 / PHASES
+    speed, drop, height = np.zeros(PHASES), np.zeros(PHASES), np.zeros(PHASES)
+    lift = np.zeros((PHASES, 2))
+    for i in range(PHASES):
+        geom, local, height[i] = foot.lowest(angles[i])
+        drop[i] = foot.data.xpos[foot.hip, 2] - height[i]
+        before = foot.point(angles[i - 1], geom, local)[0]
+        after = foot.point(angles[(i + 1) % PHASES], geom, local)[0]
+        speed[i] = (after - before) / (2 * step)
+        for j, joint in enumerate((1, 2)):
+            moved = angles[i].copy()
+            moved[joint] += LIFT_STEP
+            lift[i, j] = (foot.lowest(moved)[2] - height[i]) / LIFT_STEP
+    return speed, drop, height, lift
+
+
+def _correction(scenario):
+    """(the hip's, the knee's and the ankle's corrections in rad over PHASES phases of the
+    stride, the belt's travel per stride in m): the hip's from the normative gait's slip
+    (to first order: the angle that swings the foot back by it), then the knee's and the
+    ankle's lift, iterated on the posed leg until it clears the belt."""
+    settings = scenario.reference
+    periodic = references.reference(settings.model_copy(update={"stride_time": 1.0}))
+    past_ramp = math.ceil(settings.ramp_time) + 1.0  # whole strides: the periodic gait
+    phases = np.arange(PHASES) / PHASES
+    normative = np.zeros((PHASES, 3))  # hip, knee, ankle, rad
+    for i, phase in enumerate(phases):
+        (hip, *_), (knee, _, _, ankle, _, _) = references.leg_reference(
+            periodic, 0, past_ramp + phase
+        )
+        normative[i] = hip, knee, ankle
+    foot = _Foot(scenario)
+    window = (phases >= STANCE_WINDOW[0]) & (phases <= STANCE_WINDOW[1])
+    swing = (phases >= SWING_WINDOW[0]) & (phases <= SWING_WINDOW[1])
+    other = (np.arange(PHASES) + PHASES // 2) % PHASES  # the other leg, half a stride on
+    speed, drop, _, _ = _measure(foot, normative)
+    slip = np.zeros(PHASES)  # the stance foot's lead over a belt at its mean speed, m
+    slip[window] = np.cumsum(speed[window] - speed[window].mean()) / PHASES
+    hip = _smooth(np.where(window, -slip / drop, 0.0))
+    knee, ankle = np.zeros(PHASES), np.zeros(PHASES)
+    for _ in range(ITERATIONS):
+        angles = normative + np.stack([hip, knee, ankle - hip], axis=1)
+        speed, _, height, lift = _measure(foot, angles)
+        clearance = height - height[other]  # the swing sole over the stance sole, m
+        short = np.where(swing, np.maximum(CLEARANCE - clearance, 0.0), 0.0)
+        if short.max() < CLEARANCE_TOLERANCE:
+            break
+        share = lift / (lift**2).sum(axis=1, keepdims=True)  # the least knee and ankle motion
+        knee += _smooth(short * share[:, 0], LIFT_SMOOTHING)
+        ankle += _smooth(short * share[:, 1], LIFT_SMOOTHING)
+    return hip, knee, ankle, -speed[window].mean()
+
+
+def stance_correction(scenario):
+    """(hip, knee, ankle and hip-moment Fourier coefficients of the treadmill-consistent
+    gait, the belt's travel per stride in m): the normative series with the hip corrected
+    in stance (the ankle oppositely, keeping the foot's pitch), and the knee and ankle lifting
+    the swinging foot where it would pass within CLEARANCE of the belt."""
+    settings = scenario.reference
+    key = (scenario.subject.height, scenario.subject.table, settings.pelvic_tilt,
+           settings.amplitude_scale)  # fmt: skip
+    if key not in _CORRECTIONS:
+        _CORRECTIONS[key] = _correction(scenario)
+    hip, knee, ankle, travel = _CORRECTIONS[key]
+    normative = gait.coefficients(settings.pelvic_tilt)
+    coefficients = np.zeros((*normative.shape[:2], HARMONICS + 1))
+    coefficients[..., : normative.shape[2]] = normative
+    scale = settings.amplitude_scale or 1.0  # the corrections are of the scaled gait
+    for joint, correction in ((gait.HIP, hip), (gait.KNEE, knee), (gait.ANKLE, ankle - hip)):
+        cosines, sines = gait.fit(np.append(correction, correction[0]), HARMONICS)
+        coefficients[joint] += np.array([cosines, sines]) / scale
+    return coefficients, travel
+
+
+def belt_speed(scenario):
+    """The belt's speed, m/s: ``treadmill.speed``, or matched to the stance foot's."""
+    if scenario.treadmill.speed is not None:
+        return scenario.treadmill.speed
+    if scenario.reference.kind != "gait":
+        return 0.0
+    return stance_correction(scenario)[1] / scenario.reference.stride_time
+
+
+def reference(scenario):
+    """The treadmill-consistent gait for the left leg, the right half a stride behind; a
+    test signal drives both hips alike."""
+    settings = scenario.reference
+    if settings.kind != "gait":
+        return references.reference(settings, lags=(0.0, 0.0))
+    coefficients, _ = stance_correction(scenario)
+    return references.reference(
+        settings, lags=(0.0, 0.5 * settings.stride_time), coefficients=coefficients
+    )
+
+
+def place(model, data):
+    """Set the pelvis down so that the lowest heel or toe just touches the belt."""
+    mujoco.mj_kinematics(model, data)
+    soles = [model.geom(f"{p}{name}").id for p, _ in SIDES for name in ("heel", "toe")]
+    lowest = min(data.geom_xpos[g, 2] - model.geom_size[g, 0] for g in soles)
+    data.qpos[model.joint("pelvis").qposadr[0]] -= lowest
+
+
+def animate(model, data, t):
+    """Move the belt's stripes with the belt (for the video: they are mocap bodies)."""
+    belt = model.geom("belt")
+    speed = -model.geom_surfacevel[belt.id, 0]
+    length = 2 * model.geom_size[belt.id, 0]
+    for stripe in range(model.nmocap):
+        home = -0.5 * length + (stripe + 0.5) * length / model.nmocap
+        data.mocap_pos[stripe, 0] = (home - speed * t + 0.5 * length) % length - 0.5 * length
+
+
+def scores(rollout, scenario, scored):
+    """The walk's metrics over the scored rows (None without any): each foot's stance
+    fraction (vertical force above STANCE_FORCE, as a force plate detects contact), the
+    peak and the mean of the vertical ground reactions (the mean against the weight the
+    harness leaves to the feet), the mean fore-aft one (what the trainer's guide holds the
+    pelvis against: 0 when the belt runs at the gait's speed), the hips' peak mechanical
+    power and the energy the two servos draw from the supply per stride."""
+    keys = [f"stance_fraction{suffix}" for _, suffix in SIDES] + [
+        "peak_grf_n", "mean_grf_n", "weight_carried_ratio", "mean_fore_aft_grf_n",
+        "peak_hip_power_w", "hydraulic_energy_per_stride_j",
+    ]  # fmt: skip
+    if not scored.any():
+        return dict.fromkeys(keys)
+    vertical = np.stack([rollout.column(f"grf{suffix}")[scored] for _, suffix in SIDES])
+    fore_aft = sum(rollout.column(f"grf_x{suffix}")[scored] for _, suffix in SIDES)
+    carried = (1 - scenario.wearer.body_weight_support) * body_weight(scenario.subject)
+    hydraulics = scenario.plant.hydraulics
+    power, supply = [], 0.0
+    for _, suffix in SIDES:
+        velocity = rollout.column(f"omega{suffix}")[scored]
+        pressure = rollout.column(f"pressure{suffix}")[scored]
+        power.append(rollout.column(f"hip_torque{suffix}")[scored] * velocity)
+        # a critical-centre valve draws from the supply what it meters to the load
+        flow = hydraulics.displacement * np.abs(velocity) + hydraulics.leakage * np.abs(pressure)
+        supply += hydraulics.supply_pressure * flow.mean()
+    values = [*np.mean(vertical > STANCE_FORCE, axis=1), vertical.max(),
+              vertical.sum(axis=0).mean(), vertical.sum(axis=0).mean() / carried,
+              fore_aft.mean(), np.abs(power).max(),
+              supply * scenario.reference.stride_time]  # fmt: skip
+    return {key: float(value) for key, value in zip(keys, values, strict=True)}
+
+
+def pose_offsets(model):
+    """The pelvis guide's value per logged pelvis height: the height it has at 0, m."""
+    return {"pelvis": float(model.body("pelvis").pos[2])}

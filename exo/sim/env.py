@@ -1,0 +1,185 @@
+"""A scenario as a dm_control environment, in the style of the dm_control suite.
+
+The agent is the controller: its action is each hip's valve current (V, bounded by the
+plant's valve). It observes what a controller on the real exoskeleton would: the late hip
+angles and velocities, the late load pressures, and the references. The reward is the
+tracking of the true hip angles.
+
+The physics steps through the closed loop's own code (:mod:`exo.sim.loop`, native when numba
+works) with the action as an open-loop valve current held over the control step: the
+wearer's servos, the valve limits, the sensor delays and noise, and the reset to rest are
+those of ``exo run``, and a copy of the physics continues exactly as the original.
+
+    from exo.sim import env
+    environment = env.load("hip-gait", ["sensor.delay=0.5"])
+    timestep = environment.reset()
+    timestep = environment.step([0.1])
+"""
+
+import collections
+import copy
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np  # noqa: E402
+from dm_control import mujoco as dm_mujoco  # noqa: E402
+from dm_control.mujoco import wrapper  # noqa: E402
+from dm_control.rl import control  # noqa: E402
+from dm_control.suite import base  # noqa: E402
+from dm_control.utils import rewards  # noqa: E402
+from dm_env import specs  # noqa: E402
+
+from exo.controllers.open_loop import OpenLoopGains  # noqa: E402
+from exo.core.signals import CONSTANT, Signal  # noqa: E402
+from exo.sim import loop, plant, scenario, simulation  # noqa: E402
+from exo.sim.references import leg_reference  # noqa: E402
+
+CONTROL_TIMESTEP = 1e-3  # s: the valve current is held for 10 physics steps
+TRACKING_BOUND = 0.01  # rad: full reward inside this error
+TRACKING_MARGIN = 0.1  # rad: the reward falls to 0.1 at this error beyond the bound
+
+
+def held_current(current):
+    """The open-loop gains of a constant valve current (V)."""
+    return OpenLoopGains(Signal(CONSTANT, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, float(current)))
+
+
+class Physics(dm_mujoco.Physics):
+    """The plant's physics with named accessors; it steps through the closed loop."""
+
+    def bind_loop(self, runner):
+        """Step through ``runner`` (a ClosedLoop on this physics' model and data)."""
+        self._runner = runner
+        return self
+
+    @property
+    def runner(self):
+        return self._runner
+
+    def step(self, nstep=1):
+        """``nstep`` closed-loop steps with the valve currents last set by the task; a
+        diverging plant raises dm_control's PhysicsError."""
+        runner = self._runner
+        runner.steps = runner.step + nstep
+        if runner.advance(nstep) != loop.RUNNING:
+            raise control.PhysicsError(f"the plant diverged at t = {self.data.time:.4f} s")
+
+    def copy(self, share_model=False):
+        """A physics that continues exactly as this one: data and loop state copied."""
+        twin = super().copy(share_model=share_model)
+        runner = copy.copy(self._runner)
+        runner.model, runner.data = twin.model.ptr, twin.data.ptr
+        runner.state = copy.deepcopy(self._runner.state)
+        runner.rng = copy.deepcopy(self._runner.rng)
+        runner.log = self._runner.log.copy()
+        return twin.bind_loop(runner)
+
+    @property
+    def hips(self):
+        return self._runner.hips
+
+    def hip_angles(self):
+        """True hip angles, rad."""
+        return self.data.qpos[self._runner.cfg.layout.entries(loop.HIP_QPOS)]
+
+    def hip_angle(self):
+        """True angle of the first hip, rad."""
+        return float(self.hip_angles()[0])
+
+    def hip_velocities(self):
+        """True hip velocities, rad/s."""
+        return self.data.qvel[self._runner.cfg.layout.entries(loop.HIP_QVEL)]
+
+    def load_pressures(self):
+        """True load pressures P_L, Pa."""
+        return self.data.act[self._runner.cfg.layout.entries(loop.PRESSURE_ACT)]
+
+    def measurements(self):
+        """float64[hips, 3]: the late (angle rad, velocity rad/s, pressure Pa) each hip's
+        controller sees now, noise included, as :func:`exo.sim.loop.measured` gives them."""
+        runner = self._runner
+        noise = runner.noise(1)
+        rows = []
+        for hip in range(self.hips):
+            hip_noise = tuple(noise[0, hip]) if noise.shape[0] else (0.0, 0.0, 0.0)
+            late = loop.measured(self.data.sensordata, runner.cfg.layout, hip, hip_noise)
+            rows.append(late)
+        return np.array(rows)
+
+    def references(self):
+        """float64[hips, 2]: each hip's reference angle (rad) and velocity (rad/s) now."""
+        reference = self._runner.cfg.reference
+        return np.array(
+            [leg_reference(reference, hip, self.data.time)[0][:2] for hip in range(self.hips)]
+        )
+
+
+class HipTracking(base.Task):
+    """Track the scenario's hip reference with the valve currents as the action."""
+
+    def __init__(self, the_scenario, random=None):
+        self._scenario = the_scenario
+        super().__init__(random=random)
+
+    def initialize_episode(self, physics):
+        """At rest at the reference's first pose, the pressures holding the legs, exactly as
+        ``exo run`` starts; the observation is made at the new time."""
+        physics.runner.reset()
+        loop.physics_step1(physics.model.ptr, physics.data.ptr)
+
+    def before_step(self, action, physics):
+        """The action as each hip's valve current, held over the control step."""
+        currents = np.asarray(action, dtype=float).reshape(-1)
+        runner = physics.runner
+        runner.cfg = runner.cfg._replace(controllers=tuple(held_current(c) for c in currents))
+
+    def after_step(self, physics):
+        """Sensors at the new time, for the observation."""
+        loop.physics_step1(physics.model.ptr, physics.data.ptr)
+
+    def action_spec(self, physics):
+        limit = physics.runner.cfg.layout.entries(loop.VALVE_LIMIT, values=True)
+        return specs.BoundedArray(
+            shape=limit.shape, dtype=np.float64, minimum=-limit, maximum=limit,
+            name="valve_current",
+        )  # fmt: skip
+
+    def get_observation(self, physics):
+        """The late sensors and the reference (angles rad, velocities rad/s, pressure MPa)."""
+        late = physics.measurements()
+        return collections.OrderedDict(
+            measured_hip_angle=late[:, 0],
+            measured_hip_velocity=late[:, 1],
+            measured_pressure=late[:, 2] / 1e6,
+            reference=physics.references().reshape(-1),
+        )
+
+    def get_reward(self, physics):
+        """1 within 0.01 rad of the reference, smoothly less beyond (mean over the hips)."""
+        error = physics.hip_angles() - physics.references()[:, 0]
+        return float(
+            np.mean(
+                rewards.tolerance(
+                    error,
+                    bounds=(-TRACKING_BOUND, TRACKING_BOUND),
+                    margin=TRACKING_MARGIN,
+                    sigmoid="gaussian",
+                )  # fmt: skip
+            )
+        )
+
+
+def load(name="hip-gait", assignments=(), control_timestep=CONTROL_TIMESTEP, random=None):
+    """The control.Environment of a scenario; an episode lasts its duration."""
+    the_scenario = scenario.load(name, assignments)
+    hips = len(plant.domain(the_scenario).model_parts(the_scenario).hips)
+    runner = simulation.ClosedLoop(the_scenario, controllers=(held_current(0.0),) * hips)
+    model = copy.copy(runner.model)  # dm_control edits its options
+    physics = Physics.from_model(wrapper.MjModel(model))
+    runner.model, runner.data = physics.model.ptr, physics.data.ptr
+    physics.bind_loop(runner)
+    task = HipTracking(the_scenario, random=random)
+    return control.Environment(
+        physics, task, time_limit=the_scenario.duration, control_timestep=control_timestep
+    )

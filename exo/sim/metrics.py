@@ -1,0 +1,107 @@
+"""Scores of a rollout: tracking error, effort, and whether it stayed bounded."""
+
+import math
+
+import numpy as np
+
+from exo.sim import plant
+
+SETTLING_BAND = 0.02  # settled: within 2 % of the step amplitude
+LIMIT_BAND = 0.02  # "at its limit": within 2 % of the pressure or valve range
+
+
+def _finite_or_none(value):
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+def settling_time(t, theta, reference, step_start, amplitude):
+    """Time from ``step_start`` after which |theta - final reference| stays within 2 % of
+    the step, s; None if it never settles."""
+    if amplitude == 0 or len(t) == 0:
+        return None
+    outside = np.abs(theta - reference[-1]) > SETTLING_BAND * abs(amplitude)
+    after = t >= step_start
+    if outside[-1]:
+        return None
+    last_outside = np.flatnonzero(outside & after)
+    if last_outside.size == 0:
+        return 0.0
+    return float(t[last_outside[-1] + 1] - step_start)
+
+
+def hip_suffixes(rollout):
+    """The suffix of each hip's trace columns: ("",) for one hip, ("_left", "_right")..."""
+    return tuple(
+        name[len("theta_ref") :] for name in rollout.columns if name.startswith("theta_ref")
+    )
+
+
+def compute(rollout, scenario):
+    """The metrics dict written to metrics.json (SI units; null where undefined). With
+    several hips the errors are of all hips together, and each hip's follow by suffix."""
+    t = rollout.column("t")
+    scored = t >= scenario.metrics.start
+    suffixes = hip_suffixes(rollout)
+
+    def hips(quantity):
+        return np.stack([rollout.column(quantity + suffix) for suffix in suffixes])
+
+    errors = (hips("theta") - hips("theta_ref"))[:, scored]
+    rms = np.sqrt(np.mean(errors**2)) if errors.size else math.nan
+    peak = np.max(np.abs(errors)) if errors.size else math.nan
+    hydraulics = scenario.plant.hydraulics
+    pressure = hips("pressure")[:, scored]
+    current = hips("valve_current")[:, scored]
+    span = hydraulics.supply_pressure - hydraulics.min_pressure
+    at_pressure_limit = (pressure > hydraulics.supply_pressure - LIMIT_BAND * span) | (
+        pressure < hydraulics.min_pressure + LIMIT_BAND * span
+    )
+    at_valve_limit = np.abs(current) > (1 - LIMIT_BAND) * hydraulics.max_valve_current
+    samples = errors.shape[1]
+    scored_time = t[scored][-1] - t[scored][0] if samples > 1 else math.nan
+    variation = np.sum(np.abs(np.diff(current, axis=1))) / len(suffixes)
+    result = {
+        "rms_error_rad": _finite_or_none(rms),
+        "max_error_rad": _finite_or_none(peak),
+        "rms_error_deg": _finite_or_none(math.degrees(rms)),
+        "max_error_deg": _finite_or_none(math.degrees(peak)),
+        "max_abs_pressure_pa": _finite_or_none(np.max(np.abs(hips("pressure")))),
+        "max_abs_hip_torque_nm": _finite_or_none(np.max(np.abs(hips("hip_torque")))),
+        "max_abs_valve_current": _finite_or_none(np.max(np.abs(hips("valve_current")))),
+        "pressure_limit_fraction": _finite_or_none(
+            np.mean(at_pressure_limit) if samples else math.nan
+        ),
+        "valve_saturation_fraction": _finite_or_none(
+            np.mean(at_valve_limit) if samples else math.nan
+        ),
+        "valve_total_variation_per_s": _finite_or_none(
+            variation / scored_time if samples > 1 else math.nan
+        ),
+    }
+    if len(suffixes) > 1:
+        for suffix, error in zip(suffixes, errors, strict=True):
+            hip_rms = np.sqrt(np.mean(error**2)) if samples else math.nan
+            hip_peak = np.max(np.abs(error)) if samples else math.nan
+            result[f"rms_error_deg{suffix}"] = _finite_or_none(math.degrees(hip_rms))
+            result[f"max_error_deg{suffix}"] = _finite_or_none(math.degrees(hip_peak))
+    scores = getattr(plant.domain(scenario), "scores", None)
+    if scores is not None:
+        result.update(scores(rollout, scenario, scored))
+    result.update({
+        "diverged": bool(rollout.diverged),
+        "simulated_time_s": float(rollout.steps * scenario.timestep),
+        "steps_per_second": _finite_or_none(rollout.steps_per_second),
+        "realtime_factor": _finite_or_none(
+            rollout.steps * scenario.timestep / rollout.wall_time if rollout.wall_time else math.nan
+        ),
+        "backend": rollout.backend,
+        "message": rollout.message,
+    })  # fmt: skip
+    if scenario.reference.kind == "step":
+        first = suffixes[0]
+        result["settling_time_s"] = settling_time(
+            t, rollout.column("theta" + first), rollout.column("theta_ref" + first),
+            scenario.reference.start, scenario.reference.amplitude,
+        )  # fmt: skip
+    return result

@@ -1,0 +1,213 @@
+"""The native path: the hydraulic act_dyn as a numba cfunc and the closed loop compiled.
+
+The cfunc reads mjModel/mjData through their pointer fields; the byte offsets of those
+fields are found at run time, by locating the arrays the Python bindings expose inside the
+structs of a probe model, never hard-coded. The closed loop (:func:`exo.sim.loop.run_steps`) is
+compiled unchanged, with the two half-steps bound to MuJoCo's C functions and the
+controller step (:func:`exo.controllers.registry.step`) specialised on the type of the
+controller's gains, and runs without the GIL, so threads with their own MjData run in
+parallel.
+
+Compiled code is cached on disk in a folder keyed by the sources, the struct offsets and
+the versions, so an edit or an upgrade never loads stale machine code. Without numba (or
+when it fails) :func:`available` is False and the project runs the Python path.
+"""
+
+import ctypes
+import hashlib
+import importlib.resources
+import os
+import pathlib
+import sys
+
+import mujoco
+import numpy as np
+
+_KERNEL_PACKAGES = ("exo.controllers", "exo.core", "exo.physics", "exo.sim", "exo.sim.domains")
+_PROBE_XML = """<mujoco><size nuser_actuator="2"/><worldbody><body><joint name="j"/>
+<inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/></body></worldbody><actuator>
+<general joint="j" dyntype="user"/></actuator></mujoco>"""
+_MODEL_FIELDS = ("actuator_user", "actuator_ctrlrange", "actuator_actadr", "actuator_actnum")
+_DATA_FIELDS = ("ctrl", "act", "act_dot", "actuator_length", "actuator_velocity")
+_SCAN_CHUNK = 4096  # bytes
+_SCAN_LIMIT = 1 << 24  # bytes: mjData holds large solver statistics before its pointers
+
+
+def _pointer_offset(struct_address, array_address):
+    """Byte offset of the pointer field that holds ``array_address`` in a struct."""
+    for base in range(0, _SCAN_LIMIT, _SCAN_CHUNK):
+        words = np.frombuffer(ctypes.string_at(struct_address + base, _SCAN_CHUNK), np.uint64)
+        hits = np.flatnonzero(words == array_address)
+        if hits.size:
+            return base + 8 * int(hits[0])
+    raise LookupError(f"no pointer to {array_address:#x} in the struct at {struct_address:#x}")
+
+
+def struct_offsets():
+    """{field: byte offset} of the pointer fields the act_dyn cfunc reads."""
+    model = mujoco.MjModel.from_xml_string(_PROBE_XML)
+    data = mujoco.MjData(model)
+    offsets = {
+        f: _pointer_offset(model._address, getattr(model, f).ctypes.data) for f in _MODEL_FIELDS
+    }
+    offsets |= {
+        f: _pointer_offset(data._address, getattr(data, f).ctypes.data) for f in _DATA_FIELDS
+    }
+    return offsets
+
+
+def _cache_key(offsets):
+    digest = hashlib.sha256()
+    for package in _KERNEL_PACKAGES:
+        sources = importlib.resources.files(package).iterdir()
+        for source in sorted((s for s in sources if s.name.endswith(".py")), key=str):
+            digest.update(source.read_bytes())
+    digest.update(repr(sorted(offsets.items())).encode())
+    digest.update(f"{mujoco.__version__} {sys.version}".encode())
+    return digest.hexdigest()[:16]
+
+
+OFFSETS = struct_offsets()
+
+try:
+    import numba
+    from numba import types
+    from numba.core.extending import intrinsic, overload
+except Exception as error:  # noqa: BLE001 - any failure means: use the Python path
+    numba = None
+    UNAVAILABLE_REASON = f"numba could not be imported ({error})"
+else:
+    UNAVAILABLE_REASON = ""
+    if not os.environ.get("NUMBA_CACHE_DIR"):
+        _cache_root = pathlib.Path(os.environ.get("XDG_CACHE_HOME", pathlib.Path.home() / ".cache"))
+        numba.config.CACHE_DIR = str(_cache_root / "hydraulic-exo" / _cache_key(OFFSETS))
+
+_notified = False
+
+
+def available():
+    """True when the native path can run."""
+    return numba is not None and _compiled() is not None
+
+
+def notify_fallback(stream=sys.stderr):
+    """Say once per process why the Python path runs instead of the native one."""
+    global _notified
+    if not _notified:
+        print(f"exo: native path unavailable: {UNAVAILABLE_REASON}; running Python", file=stream)
+        _notified = True
+
+
+if numba is not None:
+    import llvmlite.binding
+
+    from exo.controllers import registry
+    from exo.physics import actuator
+    from exo.sim import loop
+
+    _libraries = sorted(pathlib.Path(mujoco.__file__).parent.glob("libmujoco.so*"))
+    llvmlite.binding.load_library_permanently(
+        str(_libraries[0]) if _libraries else mujoco._functions.__file__
+    )
+    # Bound by symbol name, so the compiled loop can be cached on disk.
+    _mj_step1 = types.ExternalFunction("mj_step1", types.void(types.intp, types.intp))
+    _mj_step2 = types.ExternalFunction("mj_step2", types.void(types.intp, types.intp))
+
+    def _pointer_field(element_type):
+        @intrinsic
+        def field(typingctx, struct, offset):
+            """The pointer stored at struct + offset, as element_type*."""
+            pointer_type = types.CPointer(element_type)
+            signature = pointer_type(struct, offset)
+
+            def codegen(context, builder, sig, args):
+                address = builder.add(
+                    builder.ptrtoint(args[0], context.get_value_type(types.intp)), args[1]
+                )
+                slot = builder.inttoptr(
+                    address, context.get_value_type(types.CPointer(pointer_type))
+                )
+                return builder.load(slot)
+
+            return signature, codegen
+
+        return field
+
+    _f64_field = _pointer_field(types.float64)
+    _i32_field = _pointer_field(types.int32)
+
+    _USER = OFFSETS["actuator_user"]
+    _CTRLRANGE = OFFSETS["actuator_ctrlrange"]
+    _ACTADR = OFFSETS["actuator_actadr"]
+    _ACTNUM = OFFSETS["actuator_actnum"]
+    _CTRL = OFFSETS["ctrl"]
+    _ACT = OFFSETS["act"]
+    _ACT_DOT = OFFSETS["act_dot"]
+    _LENGTH = OFFSETS["actuator_length"]
+    _VELOCITY = OFFSETS["actuator_velocity"]
+    _NUSER = actuator.NUSER  # every model the project builds has this many user values
+
+    def _native_act_dyn(m, d, i):
+        """mjcb_act_dyn: the same math as :func:`exo.physics.actuator.python_act_dyn`."""
+        ctrlrange = _f64_field(m, _CTRLRANGE)
+        valve_current = min(max(_f64_field(d, _CTRL)[i], ctrlrange[2 * i]), ctrlrange[2 * i + 1])
+        adr = _i32_field(m, _ACTADR)[i]
+        n = _i32_field(m, _ACTNUM)[i]
+        act = _f64_field(d, _ACT)
+        prm = numba.carray(_f64_field(m, _USER), (_NUSER * (i + 1),))[_NUSER * i :]
+        return actuator.hydraulic_rates(
+            valve_current, act, _f64_field(d, _ACT_DOT), adr, n, _f64_field(d, _LENGTH)[i],
+            _f64_field(d, _VELOCITY)[i], prm,
+        )  # fmt: skip
+
+    @overload(loop.physics_step1)
+    def _physics_step1(model, data):
+        def implementation(model, data):
+            _mj_step1(model, data)
+
+        return implementation
+
+    @overload(loop.physics_step2)
+    def _physics_step2(model, data):
+        def implementation(model, data):
+            _mj_step2(model, data)
+
+        return implementation
+
+    @overload(registry.step)
+    def _controller_step(gains, state, t, measured, reference, pose):
+        step = registry.STEPS[gains.instance_class]
+
+        def implementation(gains, state, t, measured, reference, pose):
+            return step(gains, state, t, measured, reference, pose)
+
+        return implementation
+
+
+_COMPILED = []
+
+
+def _compiled():
+    """(act_dyn ctypes pointer, compiled run_steps), compiled on first use; None on failure."""
+    global UNAVAILABLE_REASON
+    if not _COMPILED:
+        try:
+            act_dyn = numba.cfunc(
+                types.float64(types.voidptr, types.voidptr, types.int32), nogil=True, cache=True
+            )(_native_act_dyn)
+            run_steps = numba.njit(nogil=True, cache=True, error_model="numpy")(loop.run_steps)
+            _COMPILED.append((act_dyn.ctypes, run_steps))
+        except Exception as error:  # noqa: BLE001 - fall back to the Python path
+            UNAVAILABLE_REASON = f"numba failed to compile the loop ({error})"
+            _COMPILED.append(None)
+    return _COMPILED[0]
+
+
+def act_dyn():
+    """The native act_dyn callback (a ctypes function pointer) for mujoco.set_mjcb_act_dyn."""
+    return _compiled()[0]
+
+
+def run_steps(*args):
+    """The compiled :func:`exo.sim.loop.run_steps`; model and data are passed as addresses."""
+    return _compiled()[1](*args)

@@ -1,0 +1,72 @@
+"""Compiled models of a scenario's plant and of what its controller believes, cached.
+
+A compiled plant depends on every setting but the controller's, the reference's, the
+scoring's and the run's own (duration, log rate, seed, backend, description), less the
+sections a domain's plant reads (its ``PLANT_READS``: the treadmill's belt is matched to the
+gait): the cache key is all the others, so a new plant section can never reuse a stale
+model. The controller's nominal load is keyed the same way, with the controller's beliefs
+added.
+"""
+
+import functools
+import json
+
+from exo.controllers.base import Nominal
+from exo.sim.domains import DOMAINS
+from exo.sim.references import PERIODIC_KINDS
+from exo.sim.scenario import Scenario
+
+CONTROL_SIDE = {"description", "duration", "log_rate", "seed", "backend", "reference",
+                "controller", "metrics"}  # fmt: skip
+
+
+def domain(scenario):
+    """The domain module of a scenario."""
+    return DOMAINS[scenario.model]
+
+
+def _physics(scenario):
+    reads = set(getattr(domain(scenario), "PLANT_READS", ()))
+    return scenario.model_dump(mode="json", exclude=CONTROL_SIDE - reads)
+
+
+@functools.lru_cache(maxsize=32)
+def _compiled_plant(key):
+    scenario = Scenario.model_validate_json(key)
+    return domain(scenario).spec(scenario).compile()
+
+
+def plant_model(scenario):
+    """The compiled MjModel of the scenario's plant, its sensors delayed.
+
+    Compiled models are cached and shared (MuJoCo only reads them while stepping): a batch
+    of rollouts on one plant compiles it once. Do not modify the returned model; copy it.
+    """
+    return _compiled_plant(json.dumps(_physics(scenario), sort_keys=True))
+
+
+@functools.lru_cache(maxsize=32)
+def _nominal_loads(key):
+    scenario = Scenario.model_validate_json(key)
+    return domain(scenario).nominal_loads(scenario)
+
+
+def nominal(scenario):
+    """The Nominal model of each hip's controller: believed servo and load, timing."""
+    tree = _physics(scenario)
+    tree["controller"] = scenario.controller.model_dump(
+        mode="json", include={"nominal", "load_model"}
+    )
+    loads = _nominal_loads(json.dumps(tree, sort_keys=True))
+    servo = scenario.nominal_hydraulics().servo_model()
+    periodic = scenario.reference.kind in PERIODIC_KINDS
+    return tuple(
+        Nominal(
+            servo=servo,
+            load=load,
+            timestep=scenario.controller.period,
+            delay=scenario.sensor.delay,
+            period=scenario.reference.stride_time if periodic else 0.0,
+        )  # fmt: skip
+        for load in loads
+    )

@@ -1,0 +1,264 @@
+"""Run a scenario: its compiled plant, its controllers, the closed loop, the trace.
+
+``simulate(scenario)`` returns a :class:`Rollout` whose trace holds the domain's columns
+(:func:`exo.sim.domains.parts.columns`) at the scenario's log rate. A run that diverges stops
+there, says so, and keeps what it computed.
+"""
+
+import dataclasses
+import time
+
+import mujoco
+import numpy as np
+
+from exo.controllers import registry
+from exo.physics import gait
+from exo.physics.actuator import hydraulic_callback
+from exo.sim import loop, native, plant, references
+from exo.sim.domains import parts
+from exo.sim.loop import BEYOND_ANGLE, NOT_FINITE, RUNNING, LoopConfig, LoopState
+
+CHUNK_STEPS = 5000  # steps per call into the loop: bounds the noise buffer, keeps Ctrl-C prompt
+WARNINGS = {
+    mujoco.mjtWarning.mjWARN_INERTIA: "a body's inertia is not physical",
+    mujoco.mjtWarning.mjWARN_CONTACTFULL: "the contact buffer was full",
+    mujoco.mjtWarning.mjWARN_CNSTRFULL: "the constraint buffer was full",
+    mujoco.mjtWarning.mjWARN_BADQPOS: "a position became NaN or huge",
+    mujoco.mjtWarning.mjWARN_BADQVEL: "a velocity became NaN or huge",
+    mujoco.mjtWarning.mjWARN_BADQACC: "an acceleration became NaN or huge: unstable",
+    mujoco.mjtWarning.mjWARN_BADCTRL: "a control became NaN or huge",
+}
+
+
+def quiet_mujoco_warnings():
+    """Keep MuJoCo from writing MUJOCO_LOG.TXT into the working folder: each run reports
+    its own warnings (:attr:`Rollout.warnings`, from its data's counters) instead."""
+    mujoco.set_mju_user_warning(lambda message: None)
+
+
+def mujoco_warnings(data):
+    """One line per kind of warning MuJoCo counted on ``data``."""
+    return [
+        f"MuJoCo: {meaning} ({data.warning[int(kind)].number} times, last at index "
+        f"{data.warning[int(kind)].lastinfo})"
+        for kind, meaning in WARNINGS.items()
+        if data.warning[int(kind)].number > 0
+    ]
+
+
+@dataclasses.dataclass
+class Rollout:
+    """The outcome of one run."""
+
+    trace: np.ndarray  # rows x len(columns)
+    columns: tuple
+    units: tuple  # of each column
+    diverged: bool
+    message: str
+    steps: int
+    wall_time: float  # s, stepping only
+    backend: str
+    warnings: list = dataclasses.field(default_factory=list)  # MuJoCo's, one line each
+
+    def column(self, name):
+        """One trace column by name."""
+        return self.trace[:, self.columns.index(name)]
+
+    @property
+    def steps_per_second(self):
+        return self.steps / self.wall_time if self.wall_time > 0 else float("nan")
+
+
+def log_every(scenario):
+    """Steps between trace rows."""
+    return max(1, round(1.0 / (scenario.log_rate * scenario.timestep)))
+
+
+def loop_config(scenario, model, controllers=None):
+    """The LoopConfig of a scenario on its compiled plant model; ``controllers`` (gains,
+    one per hip) replace the scenario's controller (the environment's actions)."""
+    domain = plant.domain(scenario)
+    if controllers is None:
+        controller = registry.CONTROLLERS[scenario.controller.kind]
+        controllers = tuple(
+            controller.gains(scenario.controller, nominal) for nominal in plant.nominal(scenario)
+        )
+    return LoopConfig(
+        controllers=controllers,
+        reference=domain.reference(scenario),
+        layout=parts.layout(model, domain.model_parts(scenario), domain.wearer_gain(scenario)),
+        timestep=scenario.timestep,
+        control_every=round(scenario.controller.period / scenario.timestep),
+        log_every=log_every(scenario),
+        divergence_angle=scenario.metrics.divergence_angle,
+    )
+
+
+def initial_state(model, data, scenario, cfg, pressure=None):
+    """Put the plant at rest at the reference's first pose of every leg
+    (``plant.initial_angle`` overriding the hips'), placed by its domain (a walker's
+    pelvis set down on the belt), each load pressure holding its leg against gravity unless
+    ``pressure`` (Pa) is given; the sensor histories agree with that rest. Returns the
+    (hip angles rad, pressures Pa) of every hip."""
+    layout = cfg.layout
+    mujoco.mj_resetData(model, data)
+    angles = np.zeros(layout.hips)
+    for h in range(layout.hips):
+        angle, knee, ankle = references.initial_pose(cfg.reference, h)
+        if scenario.plant.initial_angle is not None:
+            angle = scenario.plant.initial_angle
+        angles[h] = angle
+        data.qpos[layout.index[loop.HIP_QPOS, h]] = angle
+        for servo in range(layout.servos):
+            if layout.index[loop.SERVO_HIP, servo] == h:
+                joint = knee if layout.index[loop.SERVO_JOINT, servo] == gait.KNEE else ankle
+                data.qpos[layout.index[loop.SERVO_QPOS, servo]] = joint
+                data.ctrl[layout.index[loop.SERVO_CTRL, servo]] = joint
+    plant.domain(scenario).place(model, data)
+    displacement = layout.entries(loop.DISPLACEMENT, values=True)
+    if pressure is None:
+        mujoco.mj_forward(model, data)
+        pressures = data.qfrc_bias[layout.entries(loop.HIP_QVEL)] / displacement
+    else:
+        pressures = np.full(layout.hips, float(pressure))
+    data.act[layout.entries(loop.PRESSURE_ACT)] = pressures
+    hydraulics = scenario.plant.hydraulics
+    chambers = zip(layout.entries(loop.CHAMBER_ACT), layout.entries(loop.CHAMBER_HIP), strict=True)
+    for chamber, h in chambers:
+        data.act[chamber] = hydraulics.null_pressures(pressures[h])[1]
+    mujoco.mj_forward(model, data)
+    rest = {}
+    for h in range(layout.hips):
+        rest[layout.index[loop.ANGLE_SENSOR, h]] = angles[h]
+        rest[layout.index[loop.VELOCITY_SENSOR, h]] = 0.0
+        rest[layout.index[loop.TORQUE_SENSOR, h]] = pressures[h] * displacement[h]
+    for sensor in range(model.nsensor):
+        nsample = int(model.sensor_history[sensor, 0])
+        if nsample > 0:
+            value = rest[int(model.sensor_adr[sensor])]
+            mujoco.mj_initSensorHistory(model, data, sensor, None, np.full(nsample, value), 0.0)
+    return angles, pressures
+
+
+def choose_backend(requested):
+    """'native' or 'python' for a requested backend ('auto', 'native' or 'python')."""
+    if requested == "python":
+        return "python"
+    if native.available():
+        return "native"
+    native.notify_fallback()
+    return "python"
+
+
+class ClosedLoop:
+    """A scenario's model, data and controller states, ready to step."""
+
+    def __init__(self, scenario, backend=None, controllers=None):
+        self.scenario = scenario
+        self.backend = choose_backend(backend or scenario.backend)
+        self.model = plant.plant_model(scenario)
+        self.data = mujoco.MjData(self.model)
+        self.cfg = loop_config(scenario, self.model, controllers)
+        self.columns, self.units = parts.columns(
+            plant.domain(scenario).model_parts(scenario),
+            scenario.plant.hydraulics.model == "two-chamber",
+        )
+        self.steps = int(round(scenario.duration / scenario.timestep))
+        self.rows = self.steps // self.cfg.log_every + 1
+        noise = scenario.sensor.noise
+        self.noise_std = np.array([noise.angle, noise.velocity, noise.pressure])
+        self.reset()
+
+    @property
+    def hips(self):
+        return self.cfg.layout.hips
+
+    def reset(self, pressure=None):
+        """Back to t = 0 at rest, controller states and noise sequence included; the load
+        pressures hold the legs unless ``pressure`` (Pa) is given."""
+        angles, pressures = initial_state(self.model, self.data, self.scenario, self.cfg, pressure)
+        self.state = LoopState(
+            controllers=tuple(
+                registry.STATES[type(gains)](gains, angle, p)
+                for gains, angle, p in zip(self.cfg.controllers, angles, pressures, strict=True)
+            ),
+            noise=np.zeros((0, self.hips, 3)),
+            last=np.zeros(self.cfg.layout.columns),
+        )
+        self.rng = np.random.default_rng(self.scenario.seed)
+        self.log = np.full((self.rows, self.cfg.layout.columns), np.nan)
+        self.row = 0
+        self.step = 0
+        self.wall_time = 0.0
+
+    def noise(self, steps):
+        """float64[steps, hips, 3] of measurement noise, drawn from the run's generator."""
+        if not self.noise_std.any():
+            return np.zeros((0, self.hips, 3))
+        return self.rng.standard_normal((steps, self.hips, 3)) * self.noise_std
+
+    def advance(self, steps, progress=None):
+        """Step up to ``steps`` more (to the end at most); returns the loop status."""
+        m, d, cfg = self.model, self.data, self.cfg
+        if self.backend == "native":
+            run_steps, handles, callback = (
+                native.run_steps,
+                (m._address, d._address),
+                native.act_dyn(),
+            )
+        else:
+            run_steps, handles, callback = loop.run_steps, (m, d), None
+        status = RUNNING
+        wall = 0.0
+        end = min(self.steps, self.step + steps)
+        with hydraulic_callback(callback):
+            run_steps(  # zero steps: compiles (or loads) the native loop outside the timing
+                *handles, d.qpos, d.qvel, d.act, d.ctrl, d.sensordata, d.time, self.step, 0,
+                cfg, self.state, self.log, self.row,
+            )  # fmt: skip
+            while self.step < end and status == RUNNING:
+                chunk = min(CHUNK_STEPS, end - self.step)
+                state = self.state._replace(noise=self.noise(chunk))
+                start = time.perf_counter()
+                done, self.row, status = run_steps(
+                    *handles, d.qpos, d.qvel, d.act, d.ctrl, d.sensordata, d.time, self.step,
+                    chunk, cfg, state, self.log, self.row,
+                )  # fmt: skip
+                wall += time.perf_counter() - start
+                self.step += done
+                if progress is not None:
+                    progress(done)
+        self.wall_time += wall
+        return status
+
+    def run(self, progress=None):
+        """Step to the end or to divergence; returns the Rollout."""
+        status = self.advance(self.steps - self.step, progress)
+        diverged = status != RUNNING
+        reason = {
+            NOT_FINITE: "the state is no longer finite",
+            BEYOND_ANGLE: "|hip angle| > metrics.divergence_angle = "
+            f"{self.cfg.divergence_angle} rad",
+        }
+        message = (
+            f"diverged at t = {self.data.time:.4f} s ({reason[status]}); the trace is kept "
+            "up to there"
+            if diverged
+            else "completed"
+        )
+        return Rollout(
+            trace=self.log[: self.row].copy(),
+            columns=self.columns,
+            units=self.units,
+            diverged=diverged,
+            message=message,
+            steps=self.step,
+            wall_time=self.wall_time,
+            backend=self.backend,
+            warnings=mujoco_warnings(self.data),
+        )
+
+
+def simulate(scenario, backend=None, progress=None):
+    """Run a scenario to the end (or to divergence); returns its Rollout."""
+    return ClosedLoop(scenario, backend).run(progress)

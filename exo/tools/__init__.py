@@ -1,0 +1,1 @@
+"""The tools: the command line, tuning, sweeps, identification, video, plots and run folders."""

@@ -1,0 +1,514 @@
+"""The ``exo`` command line.
+
+Exit codes: 0 success; 2 bad input or an output that cannot be written (one line on stderr
+names the problem, nothing is written); 3 the run diverged (its files are written); 4
+rendering failed (the other files are written); 130 interrupted by Ctrl-C (SIGINT) and 143
+terminated (SIGTERM), finished work kept and no temporary file left.
+"""
+
+import argparse
+import math
+import pathlib
+import signal
+import sys
+
+from exo.sim import scenario
+from exo.tools import files
+
+EXIT_USAGE = 2
+EXIT_DIVERGED = 3
+EXIT_RENDERING = 4
+EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 143
+RUN_OUTPUTS = (
+    "scenario.toml", "trace.csv", "trace.csv-metadata.json", "metrics.json", "run.json",
+    "plot.png", "video.mp4",
+)  # fmt: skip
+
+
+class RenderingFailed(RuntimeError):
+    """Rendering failed after the run's other files were written."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, handled as Ctrl-C is: what is finished is kept."""
+
+
+def _terminate(number, frame):
+    raise Terminated()
+
+
+def interrupted(error, kept):
+    """Say what an interrupted command kept; returns its exit code."""
+    print(f"exo: {'terminated' if isinstance(error, Terminated) else 'interrupted'}; {kept}",
+          file=sys.stderr)  # fmt: skip
+    return EXIT_TERMINATED if isinstance(error, Terminated) else EXIT_INTERRUPTED
+
+
+def _scenario_arguments(parser):
+    parser.add_argument(
+        "scenario",
+        help="a built-in scenario name (see 'exo scenarios'), a .toml file, or a run "
+        "folder's scenario.toml",
+    )
+    parser.add_argument(
+        "--set",
+        dest="assignments",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario key, value in TOML syntax, SI units (e.g. sensor.delay=1.0 "
+        "for a 1 s delay); repeatable; 'exo show SCENARIO' lists every key",
+    )
+
+
+def _video_arguments(parser):
+    parser.add_argument("--fps", type=int, default=30, help="video frames per simulated second")
+    parser.add_argument("--width", type=int, default=640, help="video width, pixels (even)")
+    parser.add_argument("--height", type=int, default=480, help="video height, pixels (even)")
+    parser.add_argument("--camera", default="side", help="model camera to render from")
+    parser.add_argument(
+        "--no-overlay", dest="overlay", action="store_false",
+        help="no text overlay (time, delay, error, pressure)",
+    )  # fmt: skip
+
+
+def _check_video_arguments(args):
+    if not 1 <= args.fps <= 240:
+        raise scenario.ScenarioError(f"--fps must be within 1..240, got {args.fps}")
+    for name in ("width", "height"):
+        value = getattr(args, name)
+        if not 16 <= value <= 4096 or value % 2:
+            raise scenario.ScenarioError(f"--{name} must be even and within 16..4096, got {value}")
+
+
+def _render(run_dir, path, args):
+    from exo.tools import video
+
+    try:
+        frames = video.render_run_folder(
+            run_dir, path, args.width, args.height, args.fps, args.camera, args.overlay
+        )
+    except video.RenderingError as failure:
+        raise RenderingFailed(str(failure)) from None
+    return frames
+
+
+def _warn(the_scenario):
+    for line in the_scenario.warnings:
+        print(f"exo: warning: {line}", file=sys.stderr)
+
+
+def command_run(args):
+    """Run a scenario headless; write its run folder, and a video and a plot if asked."""
+    if args.video:
+        _check_video_arguments(args)
+    the_scenario = scenario.load(args.scenario, args.assignments)
+    _warn(the_scenario)
+    from exo.sim import plant, simulation
+    from exo.tools import runs
+
+    if args.video:
+        from exo.tools import video
+
+        video.check_camera(plant.plant_model(the_scenario), args.camera)
+    written = []
+    with files.claim(args.out, args.force, RUN_OUTPUTS) as out:
+        try:
+            rollout = simulation.simulate(the_scenario, backend=args.backend)
+            scores = runs.write(out, the_scenario, rollout)
+            written += ["metrics.json", "trace.csv", "scenario.toml"]
+            if args.plot:
+                from exo import plots  # matplotlib takes most of a second to import
+
+                plots.plot_rollout(rollout, the_scenario, out / "plot.png")
+                written.append("plot.png")
+            if args.video:
+                frames = _render(out, out / "video.mp4", args)
+                written.append(f"video.mp4 ({frames} frames)")
+        except KeyboardInterrupt as error:
+            kept = f"kept {', '.join(written)} in {out}/" if written else "nothing was written"
+            return interrupted(error, kept)
+    for line in rollout.warnings:
+        print(f"exo: warning: {line}", file=sys.stderr)
+    rms = scores["rms_error_deg"]
+    overrides = f" with {', '.join(args.assignments)}" if args.assignments else ""
+    print(
+        f"{args.scenario}{overrides}\n"
+        f"  {rollout.message}: RMS hip error {'n/a' if rms is None else f'{rms:.3f} deg'}, "
+        f"peak pressure {scores['max_abs_pressure_pa'] / 1e6:.2f} MPa, "
+        f"{scores['steps_per_second']:,.0f} steps/s ({rollout.backend})\n"
+        f"  wrote {out}/: {', '.join(written)}"
+    )
+    return EXIT_DIVERGED if rollout.diverged else 0
+
+
+def command_render(args):
+    """Render the video of a saved run folder."""
+    _check_video_arguments(args)
+    run_dir = pathlib.Path(args.run)
+    path = pathlib.Path(args.out) if args.out else run_dir / "video.mp4"
+    if path.is_dir() or path.suffix != ".mp4":
+        raise scenario.ScenarioError(f"--out '{path}': the video must be a file ending in .mp4")
+    from exo.sim import plant
+    from exo.tools import runs, video
+
+    video.check_camera(plant.plant_model(runs.read(run_dir)[0]), args.camera)
+    try:
+        frames = _render(run_dir, path, args)
+    except KeyboardInterrupt as error:
+        return interrupted(error, f"no video written to {path}")
+    print(f"wrote {path} ({frames} frames, {args.width}x{args.height} at {args.fps} fps)")
+    return 0
+
+
+def command_sweep(args):
+    """Run a scenario over the product of grids of keys, on every core."""
+    from exo.tools import sweep
+
+    try:
+        results = sweep.run(
+            args.scenario, args.grid, args.assignments, args.out, workers=args.workers,
+            force=args.force, keep_traces=args.traces, plot=args.plot, backend=args.backend,
+            resume=args.resume,
+        )  # fmt: skip
+    except KeyboardInterrupt as error:
+        table = pathlib.Path(args.out) / "results.csv"
+        kept = len(table.read_text().splitlines()) - 1 if table.is_file() else 0
+        return interrupted(error, f"{kept} finished runs kept in {table}; --resume runs the others")
+    counts = {
+        status: sum(r.status == status for r in results) for status in ("ok", "diverged", "failed")
+    }
+    print(
+        f"{len(results)} runs: {counts['ok']} ok, {counts['diverged']} diverged, "
+        f"{counts['failed']} failed; wrote {args.out}/results.csv"
+    )
+    return 0
+
+
+def command_bench(args):
+    """Measure steps per second against bare MuJoCo, and batch scaling."""
+    import json
+
+    from exo.tools import benchmark
+
+    for name, value in (("--repeats", args.repeats), ("--steps", args.steps)):
+        if value < 1:
+            raise scenario.ScenarioError(f"{name} must be at least 1, got {value}")
+    figures = benchmark.measure(
+        args.repeats, args.steps, args.workers, name=args.scenario, assignments=args.assignments
+    )
+    print(json.dumps(figures, indent=2) if args.json else benchmark.report(figures))
+    return 0
+
+
+def command_tune(args):
+    """Tune the controller's gains with Optuna over a set of conditions."""
+    from exo.tools import tune
+
+    weights = {}
+    for text in args.penalty:
+        name, _, value = text.partition("=")
+        if name not in tune.DEFAULT_WEIGHTS:
+            raise scenario.ScenarioError(
+                f"--penalty {name}: unknown; choose from {', '.join(tune.DEFAULT_WEIGHTS)}"
+            )
+        try:
+            weights[name] = float(value)
+        except ValueError:
+            raise scenario.ScenarioError(f"--penalty {name}: weight must be a number") from None
+        if not (math.isfinite(weights[name]) and weights[name] >= 0):
+            raise scenario.ScenarioError(
+                f"--penalty {name}: weight must be a finite number >= 0, got {value}"
+            )
+    if args.trials < 1:
+        raise scenario.ScenarioError(f"--trials must be at least 1, got {args.trials}")
+    try:
+        summary = tune.run(
+            args.scenario, args.trials, args.out, assignments=args.assignments, params=args.param,
+            conditions=args.condition or tune.DEFAULT_CONDITIONS,
+            holdout=args.holdout or tune.DEFAULT_HOLDOUT, weights=weights, workers=args.workers,
+            dask=args.dask, seed=args.seed, sampler=args.sampler, storage=args.storage,
+            resume=args.resume, force=args.force,
+        )  # fmt: skip
+    except KeyboardInterrupt as error:
+        return interrupted(error, f"the finished trials are kept; --resume continues the study in "
+                           f"{args.out}")  # fmt: skip
+    lines = [f"{summary['trials']} trials, best objective {summary['best_value']:.4g}"]
+    for group in ("tuning", "holdout"):
+        if group in summary:
+            g = summary[group]
+            lines.append(
+                f"  {group} conditions: mean RMS {g['default_mean_rms_deg']:.3f} deg (default) -> "
+                f"{g['tuned_mean_rms_deg']:.3f} deg (tuned), {100 * g['rms_reduction']:.0f} % lower"
+            )
+    lines.append(f"  wrote {args.out}/best.toml (exo run accepts it), trials.csv, history.png, "
+                 "comparison.png, summary.json")  # fmt: skip
+    print("\n".join(lines))
+    return 0
+
+
+def command_identify(args):
+    """Identify the named keys of a scenario's plant from a rig's log."""
+    from exo.tools import identify
+
+    raw = scenario.apply_assignments(scenario.load_raw(args.scenario), args.assignments)
+    base = scenario.validate(raw)
+    _warn(base)
+    log = identify.read_log(args.data)
+    with files.claim(args.out, args.force, identify.OUTPUTS) as out:
+        try:
+            summary, identified, fitted, warnings = identify.identify(raw, log, args.param)
+            identify.write(out, identified, summary, log, fitted, pathlib.Path(args.data).name)
+        except KeyboardInterrupt as error:
+            return interrupted(error, "nothing was written")
+    for line in warnings:
+        print(f"exo: warning: {line}", file=sys.stderr)
+    lines = [f"{args.scenario}: identified from {args.data} ({summary['samples']} samples, "
+             f"{summary['rollouts']} rollouts)"]  # fmt: skip
+    for key, entry in summary["parameters"].items():
+        if entry["identifiable"]:
+            low, high = entry["ci95"]
+            lines.append(f"  {key} = {entry['value']:.6g}  (95 %: {low:.6g} .. {high:.6g})")
+        else:
+            lines.append(f"  {key}: not identifiable from this log")
+    rms = ", ".join(f"{name} {value:.3g}" for name, value in summary["residual_rms"].items())
+    lines.append(f"  residual RMS: {rms}")
+    lines.append(f"  wrote {out}/: identification.json, identified.toml (exo run and exo tune "
+                 "accept it), identification.png")  # fmt: skip
+    print("\n".join(lines))
+    return 0
+
+
+def command_show(args):
+    """Print the scenario as TOML, its derived keys as comments; optionally write its
+    resolved plant model."""
+    the_scenario = scenario.load(args.scenario, args.assignments)
+    if args.model:
+        _write_model(the_scenario, pathlib.Path(args.model))
+    print(scenario.to_toml(the_scenario, comments=True), end="")
+    return 0
+
+
+def _write_model(the_scenario, path):
+    """The scenario's plant as MJCF (.xml, for reading and viewing) or as MuJoCo's exact
+    binary (.mjb)."""
+    import mujoco
+
+    from exo.sim import plant
+
+    if path.suffix not in (".xml", ".mjb"):
+        raise scenario.ScenarioError(f"--model '{path}': the file must end in .xml or .mjb")
+    if path.suffix == ".xml":
+        files.write_text(path, plant.domain(the_scenario).spec(the_scenario).to_xml())
+    else:
+        with files.atomic_path(path) as temporary:
+            mujoco.mj_saveModel(plant.plant_model(the_scenario), str(temporary), None)
+
+
+def command_scenarios(args):
+    """List the built-in scenarios."""
+    for name in scenario.builtin_names():
+        print(f"{name:18s} {scenario.load(name).description}")
+    return 0
+
+
+def _version():
+    import importlib.metadata
+
+    try:
+        return importlib.metadata.version("hydraulic-exo")
+    except importlib.metadata.PackageNotFoundError:
+        return "unknown (not installed)"
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(
+        prog="exo",
+        description="Simulate a hydraulic hip exoskeleton in MuJoCo: a sliding-mode "
+        "controller on a delay-compensating observer drives the valve current of a rotary "
+        "servo that carries a walking leg. SI units throughout (s, rad, Pa, V).",
+        epilog="Quick start: exo run hip-gait --video --plot --out runs/gait",
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    run = commands.add_parser(
+        "run", help="run a scenario headless and write a run folder",
+        description="Run a scenario and write DIR/metrics.json, trace.csv (1 kHz, SI units), "
+        "scenario.toml (resolved: 'exo run DIR/scenario.toml' repeats it) and run.json.",
+    )  # fmt: skip
+    _scenario_arguments(run)
+    run.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    run.add_argument("--force", action="store_true", help="overwrite a non-empty output folder")
+    run.add_argument("--video", action="store_true", help="also render DIR/video.mp4")
+    run.add_argument(
+        "--plot", action="store_true",
+        help="also plot DIR/plot.png (angle, error, pressure, valve current)",
+    )  # fmt: skip
+    run.add_argument(
+        "--backend", choices=["auto", "native", "python"], default=None,
+        help="closed-loop implementation (default: the scenario's, auto = native if numba works)",
+    )  # fmt: skip
+    _video_arguments(run)
+    run.set_defaults(handler=command_run)
+
+    render = commands.add_parser(
+        "render", help="render the video of a saved run folder",
+        description="Render RUN/video.mp4 from a run folder's trace (offscreen, MUJOCO_GL).",
+    )  # fmt: skip
+    render.add_argument("run", metavar="RUN", help="a run folder written by 'exo run'")
+    render.add_argument("--out", default=None, help="video file (default RUN/video.mp4)")
+    _video_arguments(render)
+    render.set_defaults(handler=command_render)
+
+    sweep = commands.add_parser(
+        "sweep", help="run a scenario over grids of keys on every core",
+        description="Run the product of the grids; write DIR/results.csv and DIR/runs/NNN/.",
+    )  # fmt: skip
+    _scenario_arguments(sweep)
+    sweep.add_argument(
+        "--grid", action="append", required=True, metavar="KEY=V1,V2,...",
+        help="values of one key (TOML syntax, SI units), e.g. sensor.delay=0.2,0.5,1.0 (s); "
+        "repeatable: the product is run",
+    )  # fmt: skip
+    sweep.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    sweep.add_argument("--force", action="store_true", help="overwrite a non-empty output folder")
+    sweep.add_argument(
+        "--resume", action="store_true",
+        help="continue the sweep in DIR: run only the runs results.csv does not hold yet",
+    )  # fmt: skip
+    sweep.add_argument("--workers", type=int, default=None, help="parallel runs (default: cores)")
+    sweep.add_argument("--traces", action="store_true", help="keep each run's trace.csv")
+    sweep.add_argument(
+        "--backend", choices=["auto", "native", "python"], default="auto",
+        help="auto/native: threads over the compiled loop; python: processes",
+    )  # fmt: skip
+    sweep.add_argument(
+        "--plot", action="store_true",
+        help="plot the error against the first grid key and the overlaid trajectories",
+    )  # fmt: skip
+    sweep.set_defaults(handler=command_sweep)
+
+    bench = commands.add_parser(
+        "bench", help="steps per second of the closed loop against bare MuJoCo",
+        description="Measure, in one process on a scenario's plant: bare mj_step, the hydraulic "
+        "actuator, the Python and native closed loops with either servo model (steps/s and "
+        "ratios), the real-time factor, batch throughput on 1 and all cores, and a 10 s "
+        "rollout's wall time (s).",
+    )  # fmt: skip
+    bench.add_argument(
+        "--scenario", default="hip-gait", help="the scenario to measure on (default hip-gait)"
+    )
+    bench.add_argument(
+        "--set", dest="assignments", action="append", default=[], metavar="KEY=VALUE",
+        help="override a scenario key (repeatable)",
+    )  # fmt: skip
+    bench.add_argument("--json", action="store_true", help="print the figures as one JSON object")
+    bench.add_argument("--repeats", type=int, default=5, help="repeats per figure (median taken)")
+    bench.add_argument("--steps", type=int, default=100_000, help="physics steps per measurement")
+    bench.add_argument("--workers", type=int, default=None, help="batch workers (default: cores)")
+    bench.set_defaults(handler=command_bench)
+
+    tune = commands.add_parser(
+        "tune", help="tune the controller's gains with Optuna over conditions",
+        description="Tune the gains against the mean, over the conditions, of the RMS hip error "
+        "(deg) plus penalties for pressure limits, valve saturation and chattering. Each trial's "
+        "conditions run as one batch on all cores, or on a Dask cluster with --dask.",
+    )  # fmt: skip
+    _scenario_arguments(tune)
+    tune.add_argument("--trials", type=int, required=True, help="trials in the study (in total)")
+    tune.add_argument("--out", required=True, metavar="DIR", help="output folder (holds the study)")
+    tune.add_argument(
+        "--param", action="append", default=[], metavar="KEY=LOW:HIGH[:log]",
+        help="a dimension of the search space in the key's units (repeatable; default: SMC "
+        "lambda1, lambda2, reaching and switching gains, boundary layer, observer L1*D and "
+        "delay ratio)",
+    )  # fmt: skip
+    tune.add_argument(
+        "--condition", action="append", default=[], metavar="KEY=V1,V2,...",
+        help="a grid of the conditions every trial runs (product; default "
+        "sensor.delay=0.2,0.8,1.5 s x plant.leg_mass_scale=0.8,1.2)",
+    )  # fmt: skip
+    tune.add_argument(
+        "--holdout", action="append", default=[], metavar="KEY=V1,V2,...",
+        help="held-out conditions to confirm on (default sensor.delay=0.5,1.0 s x "
+        "plant.leg_mass_scale=0.9,1.1)",
+    )  # fmt: skip
+    tune.add_argument(
+        "--penalty", action="append", default=[], metavar="NAME=WEIGHT",
+        help="objective weights: pressure, saturation (deg per unit time fraction), chattering "
+        "(deg per V/s), diverged (deg)",
+    )  # fmt: skip
+    tune.add_argument("--sampler", choices=["tpe", "cmaes"], default="tpe", help="Optuna sampler")
+    tune.add_argument("--seed", type=int, default=0, help="sampler seed")
+    tune.add_argument("--workers", type=int, default=None, help="local workers (default: cores)")
+    tune.add_argument(
+        "--dask", default=None, metavar="ADDRESS", help="Dask scheduler, e.g. tcp://HOST:8786"
+    )
+    tune.add_argument(
+        "--storage", default=None,
+        help="Optuna storage URL (default: a journal file DIR/study.journal)",
+    )  # fmt: skip
+    tune.add_argument("--resume", action="store_true", help="continue the study in DIR")
+    tune.add_argument("--force", action="store_true", help="start afresh in a non-empty DIR")
+    tune.set_defaults(handler=command_tune)
+
+    identify = commands.add_parser(
+        "identify", help="identify a rig's hydraulics and delay from its log",
+        description="Replay a log's valve current open loop through the scenario's plant and "
+        "fit the named keys to its late angle (and pressure): a CSV with columns t (s), "
+        "valve_current (V), theta_measured (rad) and optionally pressure_measured (Pa), '#' "
+        "lines as comments (a run folder's trace.csv is one). Writes DIR/identification.json "
+        "(values and 95 % intervals), DIR/identified.toml and DIR/identification.png.",
+    )  # fmt: skip
+    _scenario_arguments(identify)
+    identify.add_argument("--data", required=True, metavar="LOG.csv", help="the rig's log")
+    identify.add_argument(
+        "--param", action="append", default=[], metavar="KEY[=LOW:HIGH]",
+        help="a key to identify: plant.hydraulics.*, plant.inertia, plant.leg_mass_scale or "
+        "sensor.delay, with bounds in its units (default: a third to three times the "
+        "scenario's value; the delay 0 to 0.2 s); repeatable",
+    )  # fmt: skip
+    identify.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    identify.add_argument("--force", action="store_true", help="replace an earlier result in DIR")
+    identify.set_defaults(handler=command_identify)
+
+    show = commands.add_parser(
+        "show", help="print the fully resolved scenario as TOML",
+        description="Print the scenario with every key explicit; the keys derived from others "
+        "follow as comments (a saved scenario derives them again when loaded).",
+    )  # fmt: skip
+    _scenario_arguments(show)
+    show.add_argument(
+        "--model", metavar="FILE",
+        help="also write the resolved plant model: FILE.xml (MJCF, to read or view; MuJoCo "
+        "rounds some values) or FILE.mjb (exact)",
+    )  # fmt: skip
+    show.set_defaults(handler=command_show)
+
+    listing = commands.add_parser("scenarios", help="list the built-in scenarios")
+    listing.set_defaults(handler=command_scenarios)
+    return parser
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    signal.signal(signal.SIGTERM, _terminate)
+    from exo.sim import simulation
+
+    simulation.quiet_mujoco_warnings()  # into each run's warnings, not MUJOCO_LOG.TXT
+    try:
+        return args.handler(args)
+    except (scenario.ScenarioError, files.OutputExistsError) as error:
+        print(f"exo: error: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as error:  # a full disk or a vanished folder while writing
+        where = f" '{error.filename}'" if error.filename else ""
+        print(f"exo: error: cannot write{where}: {error.strerror or error}", file=sys.stderr)
+        return EXIT_USAGE
+    except RenderingFailed as error:
+        print(f"exo: error: rendering failed: {error}", file=sys.stderr)
+        return EXIT_RENDERING
+    except KeyboardInterrupt as error:
+        return interrupted(error, "finished work is kept")

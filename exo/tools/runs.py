@@ -1,0 +1,107 @@
+"""A run folder: everything needed to read a result and to reproduce it.
+
+scenario.toml   the scenario, every key explicit but the derived ones (``exo run
+                DIR/scenario.toml`` repeats it; with ``--set`` it derives them again)
+trace.csv       the logged columns, SI units
+trace.csv-metadata.json
+                each column's name, meaning and unit (a W3C CSV on the Web sidecar)
+metrics.json    the scores (:mod:`exo.sim.metrics`)
+run.json        seed, backend, package versions, the command line, the derived keys
+"""
+
+import importlib.metadata
+import pathlib
+import platform
+import sys
+
+import numpy as np
+
+from exo.sim import metrics, scenario
+from exo.tools import files
+
+PACKAGES = ("hydraulic-exo", "mujoco", "numpy", "numba", "dm-control", "pydantic")
+
+
+def versions():
+    """{package: version} of the packages a result depends on."""
+    found = {"python": platform.python_version()}
+    for name in PACKAGES:
+        try:
+            found[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            found[name] = None
+    return found
+
+
+def write(directory, the_scenario, rollout):
+    """Write a run folder, all its files or none; returns the metrics dict."""
+    directory = pathlib.Path(directory)
+    scores = metrics.compute(rollout, the_scenario)
+    with files.together():  # all five files, or none
+        files.write_text(directory / "scenario.toml", scenario.to_toml(the_scenario, comments=True))
+        files.write_csv(directory / "trace.csv", rollout.columns, rollout.trace)
+        files.write_json(directory / "trace.csv-metadata.json", trace_metadata(rollout))
+        files.write_json(directory / "metrics.json", scores)
+        files.write_json(
+            directory / "run.json",
+            {
+                "seed": the_scenario.seed,
+                "backend": rollout.backend,
+                "versions": versions(),
+                "command": sys.argv,
+                "derived": the_scenario.derived,
+                "warnings": [*the_scenario.warnings, *rollout.warnings],
+            },
+        )
+    return scores
+
+
+def trace_metadata(rollout):
+    """The CSV on the Web (CSVW) description of trace.csv: column names and units."""
+    return {
+        "@context": ["http://www.w3.org/ns/csvw", {"unit": "http://schema.org/unitText"}],
+        "url": "trace.csv",
+        "tableSchema": {
+            "columns": [
+                {"name": name, "titles": name, "datatype": "double", "unit": unit}
+                for name, unit in zip(rollout.columns, rollout.units, strict=True)
+            ]
+        },
+    }
+
+
+def read(directory):
+    """(scenario, trace rows, column names) of a saved run folder; a folder whose trace is
+    missing, empty, cut short or not numbers is refused with one line."""
+    directory = pathlib.Path(directory)
+    path = directory / "trace.csv"
+    if not path.is_file():
+        raise scenario.ScenarioError(f"'{directory}' is not a run folder (no trace.csv)")
+    the_scenario = scenario.load(str(directory / "scenario.toml"))
+    columns, trace = read_csv(path)
+    if "t" not in columns or not any(name.startswith("theta_ref") for name in columns):
+        missing = "t" if "t" not in columns else "theta_ref"
+        raise scenario.ScenarioError(f"trace '{path}' has no column '{missing}'")
+    return the_scenario, trace, columns
+
+
+def read_csv(path):
+    """(column names, float rows) of a CSV with a header row; lines starting with # are
+    comments. Raises ScenarioError with one line when it is not such a table."""
+    try:
+        with open(path, encoding="utf-8") as handle:
+            lines = [line for line in handle if line.strip() and not line.startswith("#")]
+    except (OSError, UnicodeDecodeError) as error:
+        raise scenario.ScenarioError(f"'{path}' cannot be read as text ({error})") from None
+    if len(lines) < 2:
+        raise scenario.ScenarioError(f"'{path}' holds no rows (a header and at least one row)")
+    columns = tuple(name.strip() for name in lines[0].split(","))
+    try:
+        rows = np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
+    except ValueError:
+        raise scenario.ScenarioError(f"'{path}' holds a value that is not a number") from None
+    if rows.ndim != 2 or rows.shape[1] != len(columns):
+        raise scenario.ScenarioError(
+            f"'{path}' has rows whose length differs from its {len(columns)} columns"
+        )
+    return columns, rows

@@ -1,0 +1,242 @@
+"""Offscreen MP4 videos of a rollout, rendered from its trace.
+
+Rendering is decoupled from the physics: a frame is drawn at every t = k/fps from the
+trace, interpolated, so frame times follow simulation time exactly and only the frames
+needed are rendered. A translucent ghost posed at the reference (the joints the domain's
+``POSED_JOINTS`` names) is drawn over the real model, so the tracking error shows at a
+glance; an optional text overlay gives time, delay, error and pressure. The MP4's index is
+written at the front (``+faststart``), so players and browsers can stream it.
+
+The OpenGL backend is MuJoCo's ``MUJOCO_GL``: ``egl`` by default (see :mod:`exo`), and
+when an EGL context cannot be made, the render is retried in a fresh process with osmesa.
+"""
+
+import copy
+import math
+import os
+import subprocess
+import sys
+
+import mujoco
+import numpy as np
+
+from exo.sim import plant
+from exo.tools import files
+
+GHOST_RGBA = (0.3, 0.9, 1.0, 0.22)
+GHOST_INFLATION = 1.04  # the ghost's geoms a little larger, so they never z-fight the leg
+
+
+class RenderingError(RuntimeError):
+    """No offscreen OpenGL context could be made."""
+
+
+def check_camera(model, name):
+    """Refuse a camera the model does not have, naming the ones it has."""
+    names = [model.camera(i).name for i in range(model.ncam)]
+    if name not in names:
+        from exo.sim.scenario import ScenarioError
+
+        raise ScenarioError(f"--camera '{name}': no such camera (the model has {', '.join(names)})")
+
+
+def frame_times(duration, fps):
+    """t = k/fps for every frame whose time lies within [0, duration)."""
+    count = int(math.floor(duration * fps + 1e-9))
+    return np.arange(max(count, 1)) / fps
+
+
+def poses(trace, columns, times, posed_joints):
+    """(real, ghost) angles of the posed joints per frame, interpolated from the trace;
+    ``posed_joints`` maps a joint to its (trace column, reference column)."""
+    t = trace[:, columns.index("t")]
+
+    def column(name):
+        values = trace[:, columns.index(name)]
+        return np.interp(times, t, np.nan_to_num(values))
+
+    real = np.stack([column(actual) for actual, _ in posed_joints.values()], axis=1)
+    ghost = np.stack([column(reference) for _, reference in posed_joints.values()], axis=1)
+    return real, ghost
+
+
+def _overlay(image, lines):
+    """Draw text lines in the top-left corner of an RGB frame."""
+    from PIL import Image, ImageDraw, ImageFont
+
+    canvas = Image.fromarray(image)
+    draw = ImageDraw.Draw(canvas)
+    size = max(10, image.shape[0] // 30)
+    font = ImageFont.load_default(size=size)
+    y = size // 2
+    for line in lines:
+        draw.text((size // 2 + 1, y + 1), line, fill=(0, 0, 0), font=font)
+        draw.text((size // 2, y), line, fill=(235, 240, 245), font=font)
+        y += int(1.3 * size)
+    return np.asarray(canvas)
+
+
+class _Poser:
+    """Puts the model's posed joints at given values (less each joint's offset: a height
+    logged for a slide joint) and places bodies, cameras and lights; ``animate`` moves
+    what else the domain moves at time t."""
+
+    def __init__(self, model, joints, offsets, animate):
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self.qpos = [model.joint(name).qposadr[0] for name in joints]
+        self.offsets = [offsets.get(name, 0.0) for name in joints]
+        self.animate = animate
+
+    def pose(self, values, t):
+        for adr, value, offset in zip(self.qpos, values, self.offsets, strict=True):
+            self.data.qpos[adr] = value - offset
+        self.animate(self.model, self.data, t)
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_camlight(self.model, self.data)  # cameras and lights follow the bodies
+        return self.data
+
+
+def _overlay_lines(scenario, trace, columns):
+    """Functions of a trace row giving the overlay's lines after the time: each hip's error
+    and load pressure, and the feet's vertical ground reactions where the trace has them."""
+
+    def column(name):
+        return trace[:, columns.index(name)]
+
+    suffixes = [name[len("theta_ref") :] for name in columns if name.startswith("theta_ref")]
+    lines = []
+    for suffix in suffixes:
+        error = np.degrees(column("theta" + suffix) - column("theta_ref" + suffix))
+        pressure = column("pressure" + suffix) / 1e6
+        side = f"{suffix.strip('_')} " if suffix else ""
+        lines.append(lambda row, e=error, p=pressure, s=side: (
+            f"{s}error {e[row]:+6.2f} deg    P_L {p[row]:5.2f} MPa"))  # fmt: skip
+    forces = [name for name in columns if name.startswith("grf_") and "_x_" not in name]
+    if forces:
+        values = [column(name) for name in forces]
+        sides = [name.split("_")[-1] for name in forces]
+        lines.append(
+            lambda row: (
+                "GRF "
+                + "  ".join(
+                    f"{side} {value[row]:4.0f} N" for side, value in zip(sides, values, strict=True)
+                )
+            )
+        )
+    return lines
+
+
+def render_frames(scenario, trace, columns, width, height, fps, camera="side", overlay=True):
+    """Yield the RGB frames (height x width x 3 uint8) of a rollout."""
+    model = copy.copy(plant.plant_model(scenario))  # the cached one is shared
+    model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
+    model.vis.global_.offheight = max(model.vis.global_.offheight, height)
+    duration = float(trace[-1, columns.index("t")]) + 1.0 / scenario.log_rate
+    times = frame_times(min(duration, scenario.duration), fps)
+    domain = plant.domain(scenario)
+    posed_joints = domain.POSED_JOINTS
+    real_poses, ghost_poses = poses(trace, columns, times, posed_joints)
+    offsets = getattr(domain, "pose_offsets", lambda model: {})(model)
+    real = _Poser(model, posed_joints, offsets, domain.animate)
+    ghost = _Poser(model, posed_joints, offsets, domain.animate)
+    unposed = [model.joint(joint).bodyid[0] for joint, (actual, reference)
+               in posed_joints.items() if actual == reference]  # fmt: skip
+    # never ghosted: what animate moves, and the bodies whose pose has no reference
+    plain = (model.body_mocapid[model.geom_bodyid] >= 0) | np.isin(model.geom_bodyid, unposed)
+    option = mujoco.MjvOption()
+    perturb = mujoco.MjvPerturb()
+    t_column = trace[:, columns.index("t")]
+    text = _overlay_lines(scenario, trace, columns)
+    try:
+        renderer = mujoco.Renderer(model, height=height, width=width)
+    except Exception as failure:  # noqa: BLE001 - any GL failure
+        raise RenderingError(f"MUJOCO_GL={os.environ.get('MUJOCO_GL', '')}: {failure}") from None
+    with renderer:
+        for k, t in enumerate(times):
+            renderer.update_scene(real.pose(real_poses[k], t), camera=camera)
+            scene = renderer.scene
+            first = scene.ngeom
+            mujoco.mjv_addGeoms(
+                model, ghost.pose(ghost_poses[k], t), option, perturb,
+                mujoco.mjtCatBit.mjCAT_DYNAMIC.value, scene,
+            )  # fmt: skip
+            for index in range(first, scene.ngeom):
+                geom = scene.geoms[index]
+                if geom.objtype == mujoco.mjtObj.mjOBJ_GEOM and plain[geom.objid]:
+                    geom.rgba[3] = 0.0
+                    continue
+                geom.rgba[:] = GHOST_RGBA
+                geom.size[:] = geom.size * GHOST_INFLATION
+            image = renderer.render()
+            if overlay:
+                row = min(np.searchsorted(t_column, t), len(t_column) - 1)
+                image = _overlay(image, [f"t = {t:5.2f} s    delay {scenario.sensor.delay:.2f} s"]
+                                 + [line(row) for line in text])  # fmt: skip
+            yield image
+
+
+def write_video(path, frames, fps):
+    """Encode frames to an MP4 (H.264) at ``fps``, atomically; returns the frame count."""
+    import imageio.v2 as imageio
+
+    count = 0
+    with files.atomic_path(path) as temporary:
+        writer = imageio.get_writer(
+            temporary, format="FFMPEG", fps=fps, codec="libx264", quality=7, macro_block_size=2,
+            ffmpeg_log_level="error", output_params=["-movflags", "+faststart"],
+        )  # fmt: skip
+        try:
+            for frame in frames:
+                writer.append_data(frame)
+                count += 1
+        finally:
+            writer.close()
+    return count
+
+
+def render(scenario, trace, columns, path, width=640, height=480, fps=30, camera="side",
+           overlay=True):  # fmt: skip
+    """Render a rollout's video to ``path``; returns the number of frames."""
+    if width % 2 or height % 2:
+        raise ValueError(f"video size {width}x{height}: width and height must be even")
+    frames = render_frames(scenario, trace, columns, width, height, fps, camera, overlay)
+    return write_video(path, frames, fps)
+
+
+def render_run_folder(run_dir, path, width, height, fps, camera="side", overlay=True):
+    """Render the video of a saved run folder, falling back to osmesa in a fresh process
+    when no EGL context can be made; returns the number of frames."""
+    from exo.tools import runs
+
+    the_scenario, trace, columns = runs.read(run_dir)
+    try:
+        return render(the_scenario, trace, columns, path, width, height, fps, camera, overlay)
+    except RenderingError as failure:
+        if os.environ.get("MUJOCO_GL") == "osmesa":
+            raise
+        egl_failure = failure
+    command = [
+        sys.executable, "-m", "exo", "render", str(run_dir), "--out", str(path),
+        "--width", str(width), "--height", str(height), "--fps", str(fps), "--camera", camera,
+    ] + ([] if overlay else ["--no-overlay"])  # fmt: skip
+    environment = dict(os.environ, MUJOCO_GL="osmesa")
+    result = subprocess.run(command, env=environment, capture_output=True, text=True)
+    if result.returncode != 0:
+        reason = (result.stderr.strip().splitlines() or ["failed"])[-1]
+        raise RenderingError(
+            f"no offscreen OpenGL: {egl_failure}; osmesa: {reason} (install Mesa's EGL, "
+            "e.g. apt-get install libegl1 libgl1-mesa-dri, or libosmesa6)"
+        )
+    return count_frames(path)
+
+
+def count_frames(path):
+    """Frames in a video file, decoded."""
+    import imageio.v2 as imageio
+
+    reader = imageio.get_reader(path, format="FFMPEG")
+    try:
+        return reader.count_frames()
+    finally:
+        reader.close()
