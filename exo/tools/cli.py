@@ -119,7 +119,7 @@ def command_run(args):
             scores = runs.write(out, the_scenario, rollout)
             written += ["metrics.json", "trace.csv", "scenario.toml"]
             if args.plot:
-                from exo import plots  # matplotlib takes most of a second to import
+                from exo.tools import plots  # matplotlib takes most of a second to import
 
                 plots.plot_rollout(rollout, the_scenario, out / "plot.png")
                 written.append("plot.png")
