@@ -287,7 +287,7 @@ def test_a_resumed_study_asks_what_an_uninterrupted_one_asks(tmp_path):
 def test_a_warning_of_mujoco_goes_into_the_run_not_into_the_working_folder(tmp_path):
     code = (
         "import math\n"
-        "from exo import scenario, simulation\n"
+        "from exo.sim import scenario, simulation\n"
         "simulation.quiet_mujoco_warnings()\n"
         "loop = simulation.ClosedLoop(scenario.load('paper-bench', ['duration=0.01']))\n"
         "loop.data.qvel[0] = math.nan\n"
