@@ -3,28 +3,17 @@
      degree of freedom; the stripes on it are mocap bodies that only the video moves. -->
 <mujoco model="treadmill_scene">
   <include file="treadmill.xml"/>
+  <include file="../common/scene_assets.xml"/>
 
   <statistic center="0 0 0.6" extent="1.4"/>
 
-  <visual>
-    <global offwidth="1920" offheight="1080" azimuth="90" elevation="-10"/>
-    <headlight ambient=".35 .35 .35" diffuse=".5 .5 .5"/>
-    <quality shadowsize="1024"/>
-  </visual>
-
   <asset>
-    <texture name="sky" type="skybox" builtin="gradient" rgb1=".32 .38 .46" rgb2=".05 .06 .08"
-             width="512" height="3072"/>
-    <texture name="grid" type="2d" builtin="checker" rgb1=".25 .28 .32" rgb2=".2 .22 .26"
-             width="512" height="512" mark="edge" markrgb=".4 .4 .4"/>
-    <material name="floor" texture="grid" texrepeat="8 8"/>
     <material name="belt" rgba=".12 .12 .13 1"/>
     <material name="stripe" rgba=".55 .55 .5 1"/>
     <material name="frame" rgba=".45 .47 .5 1"/>
   </asset>
 
   <worldbody>
-    <light pos="0.5 -1.5 2.5" dir="-0.2 0.6 -1" diffuse=".6 .6 .6" castshadow="true"/>
     <geom name="floor" type="plane" size="3 3 .05" pos="0 0 -.12" material="floor" contype="0"
           conaffinity="0"/>
     <!-- the belt: top surface at z = 0; exo.sim.domains.treadmill sets its surfacevel (-v 0 0) -->

@@ -37,6 +37,8 @@ def wearer_gain(scenario):
 
 def _leg_spec(scenario, leg_mass_scale, exo, hydraulics):
     spec = parts.load_spec(MODEL, scenario.timestep)
+    for sole in ("heel", "toe"):  # the stand holds the foot clear of the floor
+        spec.delete(spec.geom(sole))
     leg.scale(spec, scenario.subject, leg_mass_scale, exo, scenario.wearer)
     parts.configure_hips(spec, model_parts(scenario), hydraulics)
     height = leg.hip_height(scenario.subject) + leg.FOOT_CLEARANCE

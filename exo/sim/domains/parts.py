@@ -16,6 +16,7 @@ from exo.physics import actuator
 from exo.sim import loop
 
 INTERPOLATION = {"zoh": 0, "linear": 1, "cubic": 2}
+LEG = "leg/leg.xml"  # the one leg, in the exoskeleton, of every model with a wearer
 
 
 class Hip(NamedTuple):
@@ -74,10 +75,20 @@ def model_path(relative):
 
 
 def load_spec(relative, timestep):
-    """MjSpec of an MJCF under ``models/`` with the scenario's timestep."""
+    """MjSpec of an MJCF under ``models/`` with the scenario's timestep (s), sized for the
+    hydraulic servos' user data (``actuator.NUSER`` values per actuator)."""
     spec = mujoco.MjSpec.from_file(str(model_path(relative)))
     spec.option.timestep = timestep
+    spec.nuser_actuator = actuator.NUSER
     return spec
+
+
+def attach_leg(spec, site, prefix):
+    """Attach the leg of ``models/leg/leg.xml`` (the subtree of its thigh, with the actuators,
+    sensors and keyframes on it) at a site of ``spec``, its names prefixed with ``prefix``;
+    returns the attached thigh."""
+    leg = load_spec(LEG, spec.option.timestep)  # the same options: nothing conflicts
+    return spec.site(site).attach_body(leg.body("thigh"), prefix, "")
 
 
 def history_samples(delay, timestep):

@@ -71,6 +71,8 @@ ITERATIONS = 12  # at most, of the swing lift on the posed leg
 CLEARANCE_TOLERANCE = 5e-4  # m: what the swinging sole may still lack of CLEARANCE
 STANCE_FORCE = 20.0  # N: a foot carries weight above it (a force plate's contact threshold)
 LIFT_STEP = 1e-4  # rad, for the sole's height per knee and ankle angle
+ANKLE_DAMPING_RATIO = 3.0  # of the wearer's ankle servos: at 1 the ankle bounces the pelvis
+CONTACT_NETFORCE = 3  # a contact sensor's intprm[1] for reduce="netforce"
 
 
 def model_parts(scenario):
@@ -102,9 +104,16 @@ def _walker_spec(scenario, leg_mass_scale, exo):
     subject = scenario.subject
     k = subject.height / REFERENCE_HEIGHT
     for hip, (prefix, _) in enumerate(SIDES):
-        segments = leg.scale(spec, subject, leg_mass_scale, exo, scenario.wearer, prefix)
         side = 1.0 if hip == 0 else -1.0
-        spec.body(f"{prefix}thigh").pos = [0.0, side * HIP_HALF_WIDTH * k, 0.0]
+        spec.site(f"{prefix}hip").pos = [0.0, side * HIP_HALF_WIDTH * k, 0.0]
+        parts.attach_leg(spec, f"{prefix}hip", prefix)
+        for key in [key for key in spec.keys if key.name.startswith(prefix)]:
+            spec.delete(key)  # the leg's poses; the walker's home poses both legs
+        if side > 0:  # the leg is drawn right; the left's exoskeleton link is on its left
+            link = spec.body(f"{prefix}exo_link")
+            link.pos[1] = -link.pos[1]
+        spec.actuator(f"{prefix}ankle").biasprm[2] = ANKLE_DAMPING_RATIO
+        segments = leg.scale(spec, subject, leg_mass_scale, exo, scenario.wearer, prefix)
         height = segments.ankle_height - SOLE_RADIUS * k
         for name, x in (("heel", HEEL_X), ("toe", TOE_X)):
             capsule = spec.geom(f"{prefix}{name}")
@@ -113,6 +122,12 @@ def _walker_spec(scenario, leg_mass_scale, exo):
             capsule.size[0] = SOLE_RADIUS * k
         for part in ("exo_link", "exo_cuff"):
             spec.body(f"{prefix}{part}").gravcomp = 1.0  # the trainer carries the exoskeleton
+        spec.add_sensor(  # the belt's net force on the foot, world frame (N): x fore-aft, z up
+            name=f"{prefix}grf", type=mujoco.mjtSensor.mjSENS_CONTACT,
+            objtype=mujoco.mjtObj.mjOBJ_GEOM, objname="belt",
+            reftype=mujoco.mjtObj.mjOBJ_XBODY, refname=f"{prefix}foot",  # the foot's subtree
+            intprm=[1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE), CONTACT_NETFORCE, 1],
+        )  # fmt: skip
     pelvis = spec.body("pelvis")
     pelvis.pos = [0.0, 0.0, leg.hip_height(subject)]
     pelvis.mass = trunk_mass(subject)

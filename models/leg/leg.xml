@@ -1,5 +1,10 @@
 <!--
-  A human leg in a hip exoskeleton, hung from a test stand by the pelvis (sagittal plane).
+  A human leg in the hip exoskeleton (sagittal plane), hung by its pelvis from a fixed mount:
+  the one leg of every model. The hip-exo domain (exo/sim/domains/hip_exo.py) uses this file as
+  it is, on its test stand (models/hip_exo/scene.xml includes it); the treadmill domain
+  (exo/sim/domains/treadmill.py) attaches the subtree of the body `thigh`, with the actuators,
+  sensors and keyframes on it, twice to its own pelvis with MjSpec.attach, prefixed `left_`
+  and `right_`.
 
   Joints (all angles in radians, positive as in clinical gait data):
     hip    thigh relative to pelvis, flexion positive        (the exoskeleton's hydraulic servo)
@@ -7,18 +12,25 @@
     ankle  foot relative to shank, dorsiflexion positive      (the wearer: a stiff position servo)
 
   The numbers here are those of a 1.75 m, 75 kg subject from Winter's tables (see
-  exo/physics/anthropometry.py); exo.physics.leg rescales every segment, mass and inertia for the subject of a
-  scenario through MjSpec and rewrites the hydraulic actuator from the scenario's hydraulics.
-  Nothing collides: the stand holds the foot clear of the floor.
+  exo/physics/anthropometry.py). exo.physics.leg.scale rescales every segment, mass and inertia
+  for the subject of a scenario through MjSpec, and exo.sim.domains.parts.configure_hips
+  rewrites the hydraulic actuator from the scenario's hydraulics (its parameters go into the
+  actuator's user data, actuator_user, sized by exo.physics.actuator.NUSER).
+
+  The exoskeleton's link is on the leg's -y side (a right leg); the treadmill mirrors it for
+  the left. The heel and toe capsules under the foot are its contacts on the treadmill's belt;
+  the test stand holds the foot clear of the floor and removes them.
 -->
-<mujoco model="hip_exo">
+<mujoco model="leg">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
   <option timestep="1e-4" integrator="implicitfast">
     <flag autoreset="disable"/>  <!-- a diverging run ends as diverged, not silently reset -->
   </option>
 
+  <include file="../common/materials.xml"/>
+
   <default>
-    <default class="hip_exo">
+    <default class="leg">
       <geom contype="0" conaffinity="0" group="1"/>
       <joint type="hinge" limited="true"/>
       <default class="human">
@@ -27,6 +39,16 @@
       <default class="exo">
         <geom material="exo"/>
       </default>
+      <!-- the feet's contact capsules: stiff under the ball of the foot, a damped heel pad;
+           only they collide (contype 1, against the belt's conaffinity 1) -->
+      <default class="toe">
+        <geom type="capsule" size=".02" contype="1" conaffinity="0" condim="3"
+              friction="1 0.005 0.0001" solref="0.01 1" solimp="0.9 0.95 0.001" material="sole"/>
+      </default>
+      <default class="heel">
+        <geom type="capsule" size=".02" contype="1" conaffinity="0" condim="3"
+              friction="1 0.005 0.0001" solref="0.03 2" solimp="0.9 0.95 0.001" material="sole"/>
+      </default>
       <default class="wearer_servo">
         <position dampratio="1" inheritrange="1"/>
       </default>
@@ -34,20 +56,18 @@
   </default>
 
   <asset>
-    <material name="skin" rgba=".85 .68 .56 1"/>
-    <material name="exo" rgba=".18 .2 .24 1" specular=".6" shininess=".6"/>
-    <material name="accent" rgba=".9 .45 .1 1"/>
+    <material name="sole" rgba=".25 .25 .25 1"/>
   </asset>
 
   <worldbody>
-    <body name="pelvis" pos="0 0 0.97" childclass="hip_exo">
+    <body name="pelvis" pos="0 0 0.97" childclass="leg">
       <inertial pos="0 0 0.08" mass="10" diaginertia="0.1 0.1 0.1"/>
       <geom name="pelvis" class="human" type="capsule" size=".085" fromto="-.01 -.02 .07 -.01 .2 .07"/>
       <geom name="exo_housing" class="exo" type="cylinder" size=".075 .035" pos="0 -.1 0"
             quat="0.7071068 0.7071068 0 0"/>
       <geom name="exo_housing_cap" type="cylinder" size=".03 .037" pos="0 -.1 0"
             quat="0.7071068 0.7071068 0 0" material="accent"/>
-      <body name="thigh">
+      <body name="thigh" childclass="leg">
         <joint name="hip" axis="0 -1 0" range="-0.524 2.094" damping="3.06"/>
         <inertial pos="0 0 -0.1856" mass="7.5" diaginertia="0.14384 0.14384 0.0138"/>
         <geom name="thigh" class="human" type="capsule" size=".065" fromto="0 0 -.02 0 0 -.41"/>
@@ -67,6 +87,8 @@
             <joint name="ankle" axis="0 -1 0" range="-0.524 0.524"/>
             <inertial pos="0.1286 0 -0.0341" mass="1.088" diaginertia="0.01736 0.01736 0.0015"/>
             <geom name="foot" class="human" type="box" size=".133 .045 .034" pos=".08 0 -.034"/>
+            <geom name="heel" class="heel" fromto="-.03 -.035 -.0483 -.03 .035 -.0483"/>
+            <geom name="toe" class="toe" fromto=".17 -.04 -.0483 .17 .04 -.0483"/>
           </body>
         </body>
       </body>
