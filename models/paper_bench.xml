@@ -4,8 +4,10 @@
   is the piston friction b*R^2 = 850 * 0.06^2 = 3.06 N m s/rad.
 
   The hip actuator is a user-dynamics actuator whose activation is the load pressure P_L.
-  exo.sim.domains.bench rewrites its parameters (dynprm, gain, ranges), the joint damping, the rotor
-  inertia and the sensors' delay from the scenario; the values here are the paper's Table 1.
+  exo.sim.domains.bench rewrites it from the scenario (exo.physics.actuator.configure: the
+  hydraulic parameters into the actuator's user data, actuator_user, sized by
+  exo.physics.actuator.NUSER; its gain and ranges), and the joint damping, the rotor inertia
+  and the sensors' delay; the values here are the paper's Table 1.
 -->
 <mujoco model="paper_bench">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>

@@ -161,7 +161,7 @@ def test_the_stand_and_both_treadmill_legs_are_the_same_leg(height):
         np.testing.assert_allclose(leg.leg_model(walker, prefix), leg.leg_model(stand), rtol=1e-12)
 
 
-def test_the_left_and_right_exoskeleton_links_are_outside_their_thighs():
+def test_the_left_and_right_exoskeleton_links_are_outside_their_thighs_in_two_colours():
     _, model = built("treadmill-walk")
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
@@ -171,6 +171,7 @@ def test_the_left_and_right_exoskeleton_links_are_outside_their_thighs():
         assert sign * thigh[1] > 0 and sign * (link[1] - thigh[1]) > 0
         housing = data.geom_xpos[model.geom(prefix + "exo_housing").id]
         assert link[1] == pytest.approx(housing[1], abs=0.02)
+    assert not np.array_equal(model.mat("left_exo").rgba, model.mat("right_exo").rgba)
 
 
 def test_every_spec_a_domain_loads_is_sized_for_the_hydraulic_user_data():

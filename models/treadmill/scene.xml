@@ -1,6 +1,7 @@
-<!-- The gait trainer: a treadmill whose belt moves under the walker, its frame, lights and
-     cameras. The belt is a static box whose surface moves (geom surfacevel), so it adds no
-     degree of freedom; the stripes on it are mocap bodies that only the video moves. -->
+<!-- The gait trainer: a treadmill whose belt moves under the walker (treadmill.xml; its
+     legs are attached by exo.sim.domains.treadmill), its frame, lights and cameras. The belt is
+     a static box whose surface moves (geom surfacevel), so it adds no degree of freedom; the
+     stripes on it are mocap bodies that only the video moves. -->
 <mujoco model="treadmill_scene">
   <include file="treadmill.xml"/>
   <include file="../common/scene_assets.xml"/>

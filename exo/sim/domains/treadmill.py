@@ -72,6 +72,7 @@ CLEARANCE_TOLERANCE = 5e-4  # m: what the swinging sole may still lack of CLEARA
 STANCE_FORCE = 20.0  # N: a foot carries weight above it (a force plate's contact threshold)
 LIFT_STEP = 1e-4  # rad, for the sole's height per knee and ankle angle
 ANKLE_DAMPING_RATIO = 3.0  # of the wearer's ankle servos: at 1 the ankle bounces the pelvis
+RIGHT_EXO_RGBA = [0.1, 0.22, 0.4, 1.0]  # the left's is the leg's own: models/common/materials.xml
 CONTACT_NETFORCE = 3  # a contact sensor's intprm[1] for reduce="netforce"
 
 
@@ -112,6 +113,10 @@ def _walker_spec(scenario, leg_mass_scale, exo):
         if side > 0:  # the leg is drawn right; the left's exoskeleton link is on its left
             link = spec.body(f"{prefix}exo_link")
             link.pos[1] = -link.pos[1]
+        else:  # the right leg's exoskeleton in another colour, to tell the legs apart
+            spec.material(f"{prefix}exo").rgba = RIGHT_EXO_RGBA
+            spec.geom(f"{prefix}exo_cuff").rgba[:3] = RIGHT_EXO_RGBA[:3]
+            spec.geom(f"{prefix}exo_housing").material = f"{prefix}exo"
         spec.actuator(f"{prefix}ankle").biasprm[2] = ANKLE_DAMPING_RATIO
         segments = leg.scale(spec, subject, leg_mass_scale, exo, scenario.wearer, prefix)
         height = segments.ankle_height - SOLE_RADIUS * k
