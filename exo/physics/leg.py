@@ -1,12 +1,12 @@
 """A human leg in the hip exoskeleton, scaled to a subject through MjSpec, and the analytic
 load model the controller takes from it.
 
-``scale`` rewrites every segment's length, mass, centre of mass and inertia of a leg in an
-MjSpec (the bodies ``thigh``, ``exo_link``, ``exo_cuff``, ``shank`` and ``foot``, with a
-name prefix) from :mod:`exo.physics.anthropometry`, the exoskeleton's link, cuff and rotor, and
-the wearer's knee and ankle servos. ``leg_model`` reads the
-mass properties of a compiled leg back into the :class:`exo.core.load.LegModel` of the
-controller.
+``scale`` rewrites every segment's length, mass, centre of mass and inertia of a leg of
+``models/leg/leg.xml`` in an MjSpec (the bodies ``thigh``, ``exo_link``, ``exo_cuff``,
+``shank`` and ``foot``, with the name prefix it was attached with) from
+:mod:`exo.physics.anthropometry`, the exoskeleton's link, cuff and rotor, and the wearer's
+knee and ankle servos. ``leg_model`` reads the mass properties of a compiled leg back into
+the :class:`exo.core.load.LegModel` of the controller.
 """
 
 import mujoco
