@@ -5,10 +5,11 @@ A controller's step is a ``@kernel`` with one signature for all of them::
     step(gains, state, t, measured, reference, pose) -> (valve_current V, theta_hat rad,
                                                          load_torque N m)
 
-``measured`` is the late (and noisy) (angle rad, velocity rad/s, load pressure Pa) the
-sensors report; ``reference`` the hip reference and its first three derivatives (rad,
-rad/s, rad/s^2, rad/s^3); ``pose`` the wearer's knee and ankle references with two
-derivatives each (rad, rad/s, rad/s^2), which the leg's load model needs. ``theta_hat`` is
+``measured`` is the late (and noisy) (angle rad, velocity rad/s, load pressure Pa) of the
+servo's joint the sensors report; ``reference`` that joint's reference and its first
+three derivatives (rad, rad/s, rad/s^2, rad/s^3); ``pose`` the leg's hip, knee and ankle
+references, each with three derivatives: the other joints' motion, which the leg's load
+model needs (:func:`exo.core.load.joint_load`). ``theta_hat`` is
 the angle the controller acts on and ``load_torque`` its model of the leg's load, both
 for the log. ``gains`` is a NamedTuple of the controller's own type (the compiled loop is
 specialised on it), ``state`` a NamedTuple of preallocated arrays.

@@ -20,7 +20,7 @@ from exo.controllers.smc import (
 )
 
 from exo.core.kernel import kernel
-from exo.core.load import LoadModel, hip_load
+from exo.core.load import LoadModel, joint_load
 from exo.core.servo_model import ServoModel
 
 
@@ -73,10 +73,7 @@ def step(gains, state, t, measured, reference, pose):
     """The SMC on the estimate towards the reference less the learnt correction, then the
     observer advanced with its current, and the learning given the late angle."""
     estimate = state.estimate
-    knee, knee1, knee2, ankle, ankle1, ankle2 = pose
-    inertia, load_torque, load_rate = hip_load(
-        gains.load, estimate[0], estimate[1], knee, knee1, knee2, ankle, ankle1, ankle2
-    )
+    inertia, load_torque, load_rate = joint_load(gains.load, estimate[0], estimate[1], pose)
     v, v1, v2, v3 = learning.correction(gains.learning, state.learning, t)
     theta_hat = estimate[0]
     current = sliding_mode_current(

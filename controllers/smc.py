@@ -25,7 +25,7 @@ from exo.controllers.base import Controller, no_state
 from pydantic import Field
 
 from exo.core.kernel import kernel
-from exo.core.load import LoadModel, hip_load
+from exo.core.load import LoadModel, joint_load
 from exo.core.servo_model import ServoModel, valve_current_for
 from exo.core.settings import Settings
 
@@ -153,10 +153,7 @@ def smc_gains(settings, nominal):
 def smc_step(gains, state, t, measured, reference, pose):
     """The SMC fed the late measurements as if they were the state."""
     angle, velocity, pressure = measured
-    knee, knee1, knee2, ankle, ankle1, ankle2 = pose
-    inertia, load_torque, load_rate = hip_load(
-        gains.load, angle, velocity, knee, knee1, knee2, ankle, ankle1, ankle2
-    )
+    inertia, load_torque, load_rate = joint_load(gains.load, angle, velocity, pose)
     current = sliding_mode_current(
         angle, velocity, pressure, reference[0], reference[1], reference[2], reference[3],
         inertia, load_torque, load_rate, gains.servo, gains.sliding_mode,

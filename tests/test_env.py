@@ -32,7 +32,7 @@ def test_random_action_episode_runs_headless(environment):
     assert timestep.step_type == StepType.FIRST
     # at rest, the late sensor reports the initial pose and the pressure holds the leg
     physics = environment.physics
-    assert timestep.observation["measured_hip_angle"][0] == pytest.approx(physics.hip_angle())
+    assert timestep.observation["measured_hip_angle"][0] == pytest.approx(physics.servo_angle())
     assert timestep.observation["measured_pressure"][0] > 0.5
     spec = environment.action_spec()
     steps, rewards = 0, []
@@ -44,15 +44,15 @@ def test_random_action_episode_runs_headless(environment):
         steps += 1
     assert steps == 300  # 0.3 s at 1 kHz
     assert all(0.0 <= r <= 1.0 for r in rewards)
-    assert np.isfinite(physics.hip_angle())
+    assert np.isfinite(physics.servo_angle())
 
 
 def test_holding_the_valve_shut_keeps_the_leg_near_its_start(environment):
     timestep = environment.reset()
-    start = environment.physics.hip_angle()
+    start = environment.physics.servo_angle()
     for _ in range(100):
         timestep = environment.step([0.0])
-    assert abs(environment.physics.hip_angle() - start) < 0.01
+    assert abs(environment.physics.servo_angle() - start) < 0.01
     assert timestep.reward > 0.5
 
 
@@ -76,7 +76,7 @@ def test_reset_starts_as_exo_run_does():
          "controller.nominal.hydraulics.max_valve_current=6"],
     )  # fmt: skip
     first = noisy.reset()
-    assert noisy.physics.hip_angle() == 0.5
+    assert noisy.physics.servo_angle() == 0.5
     assert noisy.action_spec().maximum[0] == 8.0  # the plant's valve, not the belief
     offset = first.observation["measured_hip_angle"][0] - 0.5
     assert 0 < abs(offset) < 0.01  # noise of 2 mrad on the late angle

@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from exo.core.load import LEG, LoadModel, hip_load
+from exo.core.load import ANKLE, HIP, KNEE, LEG, LoadModel, joint_load
 from exo.physics import anthropometry, leg
 from exo.sim import scenario
 from exo.sim.domains import hip_exo
@@ -90,10 +90,23 @@ def test_gravity_torque_with_the_leg_horizontal_is_the_sum_of_m_g_l(table, heigh
     assert simulated == pytest.approx(g * moment, rel=0.01)
 
 
+def chain_pose(q, qd, qdd):
+    """The leg's (q, q', q'', q''') per joint, as the loop gives the load model."""
+    return tuple((q[j], qd[j], qdd[j], 0.0) for j in (HIP, KNEE, ANKLE))
+
+
+def driven_load(model, joint):
+    """The load model about ``joint``, with the rotor's armature on it (dof j is joint j)."""
+    nominal = leg.leg_model(model)._replace(armature=float(model.dof_armature[joint]))
+    return LoadModel(LEG, nominal, 0.0, joint)
+
+
+@pytest.mark.parametrize("joint", (HIP, KNEE, ANKLE))
 @pytest.mark.parametrize("seed", range(4))
-def test_analytic_load_equals_mujoco_inverse_dynamics(seed):
+def test_analytic_load_equals_mujoco_inverse_dynamics(seed, joint):
     _, model = build("winter", 1.75, 75.0, "plant.leg_mass_scale=1.1")
-    load = LoadModel(LEG, leg.leg_model(model), 0.0)
+    model.dof_armature[joint] += 0.01 * (joint + 1)  # a rotor on the driven joint
+    load = driven_load(model, joint)
     model.dof_damping[:] = 0.0  # the servo model carries the damping itself
     data = mujoco.MjData(model)
     rng = np.random.default_rng(seed)
@@ -102,21 +115,26 @@ def test_analytic_load_equals_mujoco_inverse_dynamics(seed):
     mujoco.mj_forward(model, data)
     mass_matrix = np.zeros((model.nv, model.nv))
     mujoco.mj_fullM(model, data, mass_matrix)
-    hip_torque = mass_matrix[0] @ qdd + data.qfrc_bias[0]
-    inertia, load_torque, _ = hip_load(load, q[0], qd[0], q[1], qd[1], qdd[1], q[2], qd[2], qdd[2])
-    assert inertia == pytest.approx(mass_matrix[0, 0], rel=1e-9)
-    assert inertia * qdd[0] + load_torque == pytest.approx(hip_torque, rel=1e-9, abs=1e-9)
+    joint_torque = mass_matrix[joint] @ qdd + data.qfrc_bias[joint]
+    pose = list(chain_pose(q, qd, qdd))
+    pose[joint] = (q[joint] + 1.0, qd[joint] + 1.0, 5.0, 7.0)  # the driven joint's: unused
+    inertia, load_torque, _ = joint_load(load, q[joint], qd[joint], tuple(pose))
+    assert inertia == pytest.approx(mass_matrix[joint, joint], rel=1e-9)
+    assert inertia * qdd[joint] + load_torque == pytest.approx(joint_torque, rel=1e-9, abs=1e-9)
 
 
-def test_gravity_rate_of_the_load_is_its_time_derivative():
+@pytest.mark.parametrize("joint", (HIP, KNEE, ANKLE))
+def test_gravity_rate_of_the_load_is_its_time_derivative(joint):
     _, model = build("winter", 1.75, 75.0)
-    load = LoadModel(LEG, leg.leg_model(model)._replace(armature=0.0), 0.0)
+    load = LoadModel(LEG, leg.leg_model(model)._replace(armature=0.0), 0.0, joint)
     state = np.array([0.4, 1.5, 0.6, -2.0, 0.1, 0.8])  # hip, knee, ankle and their rates
     h = 1e-6
+    still = np.zeros(3)
 
     def gravity(s):  # the load at rest: gravity alone
-        return hip_load(load, s[0], 0.0, s[1], 0.0, 0.0, s[2], 0.0, 0.0)[1]
+        return joint_load(load, s[joint], 0.0, chain_pose(s, still, still))[1]
 
-    rate = hip_load(load, state[0], state[3], state[1], state[4], 0.0, state[2], state[5], 0.0)[2]
+    moving = chain_pose(state[:3], state[3:], still)
+    rate = joint_load(load, state[joint], state[3 + joint], moving)[2]
     numeric = (gravity(state[:3] + h * state[3:]) - gravity(state[:3] - h * state[3:])) / (2 * h)
     assert rate == pytest.approx(numeric, rel=1e-6)

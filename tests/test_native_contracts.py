@@ -33,7 +33,7 @@ def test_the_compiled_loop_allocates_nothing_per_step(learning):
                 "reference.ramp_time=0.01", "sensor.delay=0.01"]  # learnt at 0.32 s  # fmt: skip
     code = (
         "from numba.core.runtime import rtsys\n"
-        "from exo import scenario, simulation\n"
+        "from exo.sim import scenario, simulation\n"
         f"loop = simulation.ClosedLoop(scenario.load('hip-gait', {settings!r}), 'native')\n"
         "loop.run()\n"
         "counts = []\n"
@@ -66,7 +66,7 @@ def test_a_threaded_batch_resets_every_rollout():
 def test_without_numba_the_python_path_runs_and_says_so_once():
     code = (
         "import sys; sys.modules['numba'] = None\n"
-        "from exo import scenario, simulation\n"
+        "from exo.sim import scenario, simulation\n"
         "s = scenario.load('paper-bench', ['duration=0.05'])\n"
         "a = simulation.simulate(s); b = simulation.simulate(s)\n"
         "print(a.backend, b.backend)\n"

@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 from exo.controllers import registry
 
+from exo.core.load import HIP
 from exo.core.signals import SIGNAL_KINDS
 from exo.sim import plant, references, scenario, simulation
-from exo.sim.domains import DOMAINS, parts
+from exo.sim.domains import DOMAINS
 
 
 def schema_kinds(model, field):
@@ -44,21 +45,22 @@ def test_reference_kinds_and_implementations_match():
         the_scenario = scenario.load("hip-gait", [f"reference.kind={kind}"])
         reference = references.reference(the_scenario.reference)
         assert reference.periodic == (kind in references.PERIODIC_KINDS)
-        hip, pose = references.leg_reference(reference, 0, 2.0)
-        assert len(hip) == 4 and len(pose) == 6 and np.isfinite(hip).all()
+        pose = references.leg_reference(reference, 0, HIP, 2.0)
+        assert len(pose) == 3 and np.shape(pose) == (3, 4) and np.isfinite(pose).all()
 
 
 def test_domains_and_the_model_key_match():
     assert schema_kinds(scenario.Scenario, "model") == set(DOMAINS)
     for name, domain in DOMAINS.items():
-        assert domain.NAME == name
+        assert domain.name == name
         the_scenario = scenario.load("hip-gait", [f"model={name}"])
         model = plant.plant_model(the_scenario)
-        columns, units = parts.columns(domain.model_parts(the_scenario))
+        layout = domain.trace(the_scenario)
+        columns, units = layout.columns, layout.units
         assert (
             len(columns) == len(units) == simulation.loop_config(the_scenario, model).layout.columns
         )
-        for joint, (actual, reference) in domain.POSED_JOINTS.items():
+        for joint, (actual, reference) in layout.posed_joints().items():
             assert model.joint(joint) is not None and {actual, reference} <= set(columns)
 
 

@@ -12,6 +12,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from exo.core.load import HIP
 from exo.physics import gait
 from exo.sim import env, metrics, plant, references, scenario, simulation
 from exo.sim.domains import treadmill
@@ -141,8 +142,8 @@ def test_the_stance_foot_moves_with_the_belt_and_the_swinging_foot_clears_it():
 
     def pose(t):
         for hip, side in enumerate(("left", "right")):
-            (angle, *_), (knee, _, _, ankle, _, _) = references.leg_reference(reference, hip, t)
-            for joint, value in (("hip", angle), ("knee", knee), ("ankle", ankle)):
+            angles = [q[0] for q in references.leg_reference(reference, hip, HIP, t)]
+            for joint, value in zip(("hip", "knee", "ankle"), angles, strict=True):
                 data.qpos[model.joint(f"{side}_{joint}").qposadr[0]] = value
         mujoco.mj_kinematics(model, data)
 

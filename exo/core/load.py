@@ -1,16 +1,17 @@
-"""The load the hip servo sees: a planar thigh-shank-foot chain hanging from a fixed pelvis.
+"""The load a servo sees: a planar thigh-shank-foot chain hanging from a fixed pelvis.
 
 Generalised coordinates q = (hip, knee, ankle), flexion and dorsiflexion positive; the
 segments' absolute angles (counter-clockwise in the sagittal plane, x forward, z up) are
 phi_thigh = hip, phi_shank = hip - knee, phi_foot = hip - knee + ankle. By d'Alembert's
-principle the torque the hip must supply is
+principle the torque the servo on joint j must supply is
 
-    tau_hip = sum_i m_i (d c_i/d hip) . (c_i'' + g z) + sum_i I_i phi_i'' + armature * hip''
+    tau_j = sum_i m_i (d c_i/d q_j) . (c_i'' + g z) + sum_i I_i (d phi_i/d q_j) phi_i''
+            + armature * q_j''
 
-with c_i the centres of mass. The servo controller splits it as J(q)*hip'' + T_L: J is the
-leg's inertia about the hip at the current knee and ankle, T_L everything else (gravity,
-and the reaction to the knee and ankle motion). A leg with no segments and an armature J is
-the paper's fixed-inertia bench.
+with c_i the centres of mass. The servo controller splits it as J(q)*q_j'' + T_L: J is the
+chain's inertia about the driven joint at the current pose of the others, T_L everything
+else (gravity, and the reaction to the other joints' motion). A leg with no segments and
+an armature J is the paper's fixed-inertia bench.
 """
 
 import math
@@ -19,6 +20,7 @@ from typing import NamedTuple
 from exo.core.kernel import kernel
 
 NONE, LEG = 0, 1  # load models: the paper's fixed J and no load, or the leg
+HIP, KNEE, ANKLE = 0, 1, 2  # the chain's joints, in the order of exo.physics.gait's series
 
 
 class LegModel(NamedTuple):
@@ -41,7 +43,7 @@ class LegModel(NamedTuple):
     foot_com_x: float
     foot_com_z: float
     foot_inertia: float
-    armature: float  # kg m^2, the actuator's rotor on the hip
+    armature: float  # kg m^2, the actuator's rotor on the driven joint
     gravity: float  # m/s^2
 
 
@@ -49,11 +51,13 @@ EMPTY_LEG = LegModel(*([0.0] * len(LegModel._fields)))  # no segments: a fixed i
 
 
 class LoadModel(NamedTuple):
-    """The controller's load model: LEG uses ``leg``; NONE has a fixed ``inertia`` and no load."""
+    """The controller's load model about the servo's ``joint``: LEG uses ``leg``; NONE has a
+    fixed ``inertia`` and no load."""
 
     kind: int
     leg: LegModel
     inertia: float  # kg m^2, used by NONE
+    joint: int = HIP  # HIP, KNEE or ANKLE: the joint the servo drives
 
 
 @kernel
@@ -63,27 +67,44 @@ def rotate(c, s, x, z):
 
 
 @kernel
-def hip_load(load, hip, hip_velocity, knee, knee_velocity, knee_acceleration, ankle,
-             ankle_velocity, ankle_acceleration):  # fmt: skip
-    """(J kg m^2, T_L N m, dT_L/dt of its gravity part N m/s) for the hip servo.
+def joint_load(load, angle, velocity, pose):
+    """(J kg m^2, T_L N m, dT_L/dt of its gravity part N m/s) for the servo on ``load.joint``
+    at ``angle`` (rad) and ``velocity`` (rad/s).
 
-    T_L opposes positive (flexion) torque; knee and ankle motion come from the gait the
-    wearer follows.
+    ``pose`` holds the leg's (q, q', q'', q''') of the hip, the knee and the ankle (rad),
+    the other joints' motion the wearer follows; the driven joint's entry is not used (its
+    acceleration is J's). T_L opposes positive (flexion) torque.
     """
     if load.kind == NONE:
         return load.inertia, 0.0, 0.0
     leg = load.leg
-    phi1 = hip
-    phi2 = hip - knee
-    phi3 = phi2 + ankle
-    rate1 = hip_velocity
-    rate2 = hip_velocity - knee_velocity
-    rate3 = rate2 + ankle_velocity
-    accel2 = -knee_acceleration  # absolute accelerations with hip'' = 0
-    accel3 = accel2 + ankle_acceleration
+    j = load.joint
+    q1, v1, a1 = pose[HIP][0], pose[HIP][1], pose[HIP][2]
+    q2, v2, a2 = pose[KNEE][0], pose[KNEE][1], pose[KNEE][2]
+    q3, v3, a3 = pose[ANKLE][0], pose[ANKLE][1], pose[ANKLE][2]
+    if j == HIP:
+        q1, v1, a1 = angle, velocity, 0.0
+    elif j == KNEE:
+        q2, v2, a2 = angle, velocity, 0.0
+    else:
+        q3, v3, a3 = angle, velocity, 0.0
+    # w_i = 1 where segment i lies beyond joint j; d_i = d phi_i / d q_j
+    w1 = 1.0 if j == HIP else 0.0
+    w2 = 1.0 if j != ANKLE else 0.0
+    sign = -1.0 if j == KNEE else 1.0
+    d1, d2, d3 = sign * w1, sign * w2, sign
+    phi1 = q1
+    phi2 = q1 - q2
+    phi3 = phi2 + q3
+    rate1 = v1
+    rate2 = v1 - v2
+    rate3 = rate2 + v3
+    accel1 = a1  # absolute accelerations with q_j'' = 0
+    accel2 = a1 - a2
+    accel3 = accel2 + a3
     g = leg.gravity
 
-    # the chain's vectors, turned to the current pose (v) and a quarter turn on (w = dv/dphi)
+    # the chain's vectors, turned to the current pose
     c1, s1 = math.cos(phi1), math.sin(phi1)
     c2, s2 = math.cos(phi2), math.sin(phi2)
     c3, s3 = math.cos(phi3), math.sin(phi3)
@@ -93,42 +114,38 @@ def hip_load(load, hip, hip_velocity, knee, knee_velocity, knee_acceleration, an
     a2x, a2z = rotate(c2, s2, leg.ankle_x, leg.ankle_z)
     f3x, f3z = rotate(c3, s3, leg.foot_com_x, leg.foot_com_z)
 
-    inertia = leg.armature + leg.thigh_inertia + leg.shank_inertia + leg.foot_inertia
-    torque = leg.shank_inertia * accel2 + leg.foot_inertia * accel3
+    inertia = leg.armature + leg.thigh_inertia * d1 * d1 + leg.shank_inertia * d2 * d2
+    inertia += leg.foot_inertia * d3 * d3
+    torque = leg.thigh_inertia * d1 * accel1 + leg.shank_inertia * d2 * accel2
+    torque += leg.foot_inertia * d3 * accel3
     torque_rate = 0.0
 
-    # thigh: c = R1 t;  dc/dhip = w(t);  c'' = -t*rate1^2 (hip'' = 0)
-    jx, jz = -t1z, t1x
-    ax, az = -t1x * rate1 * rate1, -t1z * rate1 * rate1
-    inertia += leg.thigh_mass * (jx * jx + jz * jz)
-    torque += leg.thigh_mass * (jx * ax + jz * (az + g))
-    torque_rate -= leg.thigh_mass * g * t1z * rate1  # d(t1x)/dt = -t1z*rate1
+    # A vector v on a segment turning at rate r and acceleration a: v'' = -v r^2 + a u(v),
+    # u(v) = (-v_z, v_x) its quarter turn. dc_i/dq_j = d_i u(r_i), r_i = c_i less joint j.
+    # thigh: c = t
+    rx, rz = w1 * t1x, w1 * t1z
+    ax = -t1x * rate1 * rate1 - t1z * accel1
+    az = -t1z * rate1 * rate1 + t1x * accel1
+    inertia += leg.thigh_mass * d1 * d1 * (rx * rx + rz * rz)
+    torque += leg.thigh_mass * d1 * (-rz * ax + rx * (az + g))
+    torque_rate -= leg.thigh_mass * g * d1 * w1 * t1z * rate1  # d(t1x)/dt = -t1z*rate1
 
-    # shank: c = R1 k + R2 s
-    jx, jz = -k1z - s2z, k1x + s2x
-    ax = -k1x * rate1 * rate1 - s2x * rate2 * rate2 - s2z * accel2
-    az = -k1z * rate1 * rate1 - s2z * rate2 * rate2 + s2x * accel2
-    inertia += leg.shank_mass * (jx * jx + jz * jz)
-    torque += leg.shank_mass * (jx * ax + jz * (az + g))
-    torque_rate -= leg.shank_mass * g * (k1z * rate1 + s2z * rate2)
+    # shank: c = k + s
+    rx, rz = w1 * k1x + w2 * s2x, w1 * k1z + w2 * s2z
+    ax = -k1x * rate1 * rate1 - k1z * accel1 - s2x * rate2 * rate2 - s2z * accel2
+    az = -k1z * rate1 * rate1 + k1x * accel1 - s2z * rate2 * rate2 + s2x * accel2
+    inertia += leg.shank_mass * d2 * d2 * (rx * rx + rz * rz)
+    torque += leg.shank_mass * d2 * (-rz * ax + rx * (az + g))
+    torque_rate -= leg.shank_mass * g * d2 * (w1 * k1z * rate1 + w2 * s2z * rate2)
 
-    # foot: c = R1 k + R2 a + R3 f
-    jx, jz = -k1z - a2z - f3z, k1x + a2x + f3x
-    ax = (
-        -k1x * rate1 * rate1
-        - a2x * rate2 * rate2
-        - f3x * rate3 * rate3
-        - a2z * accel2
-        - f3z * accel3
-    )
-    az = (
-        -k1z * rate1 * rate1
-        - a2z * rate2 * rate2
-        - f3z * rate3 * rate3
-        + a2x * accel2
-        + f3x * accel3
-    )
-    inertia += leg.foot_mass * (jx * jx + jz * jz)
-    torque += leg.foot_mass * (jx * ax + jz * (az + g))
-    torque_rate -= leg.foot_mass * g * (k1z * rate1 + a2z * rate2 + f3z * rate3)
+    # foot: c = k + a + f
+    rx = w1 * k1x + w2 * a2x + f3x
+    rz = w1 * k1z + w2 * a2z + f3z
+    ax = -k1x * rate1 * rate1 - k1z * accel1 - a2x * rate2 * rate2 - a2z * accel2
+    ax += -f3x * rate3 * rate3 - f3z * accel3
+    az = -k1z * rate1 * rate1 + k1x * accel1 - a2z * rate2 * rate2 + a2x * accel2
+    az += -f3z * rate3 * rate3 + f3x * accel3
+    inertia += leg.foot_mass * d3 * d3 * (rx * rx + rz * rz)
+    torque += leg.foot_mass * d3 * (-rz * ax + rx * (az + g))
+    torque_rate -= leg.foot_mass * g * d3 * (w1 * k1z * rate1 + w2 * a2z * rate2 + f3z * rate3)
     return inertia, torque, torque_rate

@@ -1,9 +1,10 @@
 """A scenario as a dm_control environment, in the style of the dm_control suite.
 
-The agent is the controller: its action is each hip's valve current (V, bounded by the
-plant's valve). It observes what a controller on the real exoskeleton would: the late hip
-angles and velocities, the late load pressures, and the references. The reward is the
-tracking of the true hip angles.
+The agent is the controller: its action is each servo's valve current (V, bounded by the
+plant's valve). It observes what a controller on the real exoskeleton would: the late
+angles and velocities of the servos' joints (the hips, in the ``measured_hip_*``
+observations), the late load pressures, and the references. The reward is the tracking of
+the true angles of the servos' joints.
 
 The physics steps through the closed loop's own code (:mod:`exo.sim.loop`, native when numba
 works) with the action as an open-loop valve current held over the control step: the
@@ -76,47 +77,51 @@ class Physics(dm_mujoco.Physics):
         return twin.bind_loop(runner)
 
     @property
-    def hips(self):
-        return self._runner.hips
+    def servos(self):
+        return self._runner.servos
 
-    def hip_angles(self):
-        """True hip angles, rad."""
-        return self.data.qpos[self._runner.cfg.layout.entries(loop.HIP_QPOS)]
+    def servo_angles(self):
+        """True angles of the servos' joints, rad."""
+        return self.data.qpos[self._runner.cfg.layout.entries(loop.SERVO_QPOS)]
 
-    def hip_angle(self):
-        """True angle of the first hip, rad."""
-        return float(self.hip_angles()[0])
+    def servo_angle(self):
+        """True angle of the first servo's joint, rad."""
+        return float(self.servo_angles()[0])
 
-    def hip_velocities(self):
-        """True hip velocities, rad/s."""
-        return self.data.qvel[self._runner.cfg.layout.entries(loop.HIP_QVEL)]
+    def servo_velocities(self):
+        """True velocities of the servos' joints, rad/s."""
+        return self.data.qvel[self._runner.cfg.layout.entries(loop.SERVO_QVEL)]
 
     def load_pressures(self):
         """True load pressures P_L, Pa."""
         return self.data.act[self._runner.cfg.layout.entries(loop.PRESSURE_ACT)]
 
     def measurements(self):
-        """float64[hips, 3]: the late (angle rad, velocity rad/s, pressure Pa) each hip's
-        controller sees now, noise included, as :func:`exo.sim.loop.measured` gives them."""
+        """float64[servos, 3]: the late (angle rad, velocity rad/s, pressure Pa) each
+        servo's controller sees now, noise included, as :func:`exo.sim.loop.measured` gives
+        them."""
         runner = self._runner
         noise = runner.noise(1)
         rows = []
-        for hip in range(self.hips):
-            hip_noise = tuple(noise[0, hip]) if noise.shape[0] else (0.0, 0.0, 0.0)
-            late = loop.measured(self.data.sensordata, runner.cfg.layout, hip, hip_noise)
+        for servo in range(self.servos):
+            servo_noise = tuple(noise[0, servo]) if noise.shape[0] else (0.0, 0.0, 0.0)
+            late = loop.measured(self.data.sensordata, runner.cfg.layout, servo, servo_noise)
             rows.append(late)
         return np.array(rows)
 
     def references(self):
-        """float64[hips, 2]: each hip's reference angle (rad) and velocity (rad/s) now."""
-        reference = self._runner.cfg.reference
-        return np.array(
-            [leg_reference(reference, hip, self.data.time)[0][:2] for hip in range(self.hips)]
-        )
+        """float64[servos, 2]: each servo's reference angle (rad) and velocity (rad/s) now."""
+        cfg = self._runner.cfg
+        driven = cfg.layout.entries(loop.SERVO_JOINT)
+        return np.array([
+            leg_reference(cfg.reference, servo, joint, self.data.time)[joint][:2]
+            for servo, joint in enumerate(driven)
+        ])  # fmt: skip
 
 
 class HipTracking(base.Task):
-    """Track the scenario's hip reference with the valve currents as the action."""
+    """Track the scenario's reference of each servo's joint with the valve currents as the
+    action."""
 
     def __init__(self, the_scenario, random=None):
         self._scenario = the_scenario
@@ -129,7 +134,7 @@ class HipTracking(base.Task):
         loop.physics_step1(physics.model.ptr, physics.data.ptr)
 
     def before_step(self, action, physics):
-        """The action as each hip's valve current, held over the control step."""
+        """The action as each servo's valve current, held over the control step."""
         currents = np.asarray(action, dtype=float).reshape(-1)
         runner = physics.runner
         runner.cfg = runner.cfg._replace(controllers=tuple(held_current(c) for c in currents))
@@ -156,8 +161,8 @@ class HipTracking(base.Task):
         )
 
     def get_reward(self, physics):
-        """1 within 0.01 rad of the reference, smoothly less beyond (mean over the hips)."""
-        error = physics.hip_angles() - physics.references()[:, 0]
+        """1 within 0.01 rad of the reference, smoothly less beyond (mean over the servos)."""
+        error = physics.servo_angles() - physics.references()[:, 0]
         return float(
             np.mean(
                 rewards.tolerance(
@@ -173,8 +178,8 @@ class HipTracking(base.Task):
 def load(name="hip-gait", assignments=(), control_timestep=CONTROL_TIMESTEP, random=None):
     """The control.Environment of a scenario; an episode lasts its duration."""
     the_scenario = scenario.load(name, assignments)
-    hips = len(plant.domain(the_scenario).model_parts(the_scenario).hips)
-    runner = simulation.ClosedLoop(the_scenario, controllers=(held_current(0.0),) * hips)
+    servos = len(plant.domain(the_scenario).parts(the_scenario).servos)
+    runner = simulation.ClosedLoop(the_scenario, controllers=(held_current(0.0),) * servos)
     model = copy.copy(runner.model)  # dm_control edits its options
     physics = Physics.from_model(wrapper.MjModel(model))
     runner.model, runner.data = physics.model.ptr, physics.data.ptr

@@ -1,7 +1,7 @@
 """One step of the closed loop, and the loop over many steps.
 
 Data flows one way per step: MuJoCo's first half-step computes positions, velocities and
-the (natively delayed) sensors at time t; the references, the wearer and each hip's
+the (natively delayed) sensors at time t; the references, the wearer and each servo's
 controller turn the late measurements into the valve currents in ``ctrl``; the second
 half-step integrates the servos' states (act_dyn), applies the torques and advances to
 t + dt.
@@ -10,11 +10,12 @@ The same source runs as plain Python (the readable reference) and compiled by
 :mod:`exo.sim.native`, where ``physics_step1``/``physics_step2`` become direct calls into
 MuJoCo and the whole loop runs without the GIL.
 
-A model is seen through its :class:`Layout`: arrays of addresses, one entry per hip servo,
-per wearer servo, per wearer hip torque and per logged sensor, so a domain that lacks a
-part simply has none of it. A trace row holds ``t``, then :data:`HIP_COLUMNS` for every
-hip, two columns (angle and reference) for every wearer servo, one per logged sensor, and
-the two chamber pressures P1 and P2 (Pa) of every two-chamber servo.
+A model is seen through its :class:`Layout`: arrays of addresses, one entry per hydraulic
+servo (each drives one joint of its own leg: servo k is on leg k), per wearer joint (a
+position servo on the reference), per wearer torque and per logged sensor, so a domain that
+lacks a part simply has none of it. A trace row holds ``t``, then :data:`SERVO_COLUMNS` for
+every servo, two columns (angle and reference) for every wearer joint, one per logged
+sensor, and the two chamber pressures P1 and P2 (Pa) of every two-chamber servo.
 """
 
 import math
@@ -24,88 +25,93 @@ import mujoco
 
 from exo.controllers import registry
 from exo.core.kernel import kernel
-from exo.physics.gait import KNEE, hip_moment
+from exo.physics.gait import hip_moment
 from exo.sim.references import Reference, leg_reference
 
 RUNNING, NOT_FINITE, BEYOND_ANGLE = 0, 1, 2  # loop status; the last two: diverged
 
-HIP_COLUMNS = (
-    "theta",  # hip angle, rad
+SERVO_COLUMNS = (  # each servo's quantities, named as a hip's (a domain may name its own)
+    "theta",  # the driven joint's angle, rad
     "theta_ref",  # rad
     "theta_measured",  # the late (and noisy) measurement the controller sees, rad
     "theta_hat",  # the angle the controller acts on: the observer's estimate, or measured
-    "omega",  # hip velocity, rad/s
+    "omega",  # the joint's velocity, rad/s
     "omega_ref",  # rad/s
     "pressure",  # load pressure P_L, Pa
     "pressure_measured",  # the late (and noisy) load pressure the controller sees, Pa
     "valve_current",  # the current applied to the valve, V
     "hip_torque",  # the servo's torque Omega1*R*P_L, N m
     "load_torque",  # the controller's model of the leg's load T_L, N m
-    "wearer_torque",  # the wearer's own hip torque, N m
+    "wearer_torque",  # the wearer's own torque on the joint, N m
 )
-HIP_UNITS = ("rad", "rad", "rad", "rad", "rad/s", "rad/s", "Pa", "Pa", "V", "N m", "N m", "N m")
+SERVO_UNITS = ("rad", "rad", "rad", "rad", "rad/s", "rad/s", "Pa", "Pa", "V", "N m", "N m", "N m")
 (
     THETA, THETA_REF, THETA_MEASURED, THETA_HAT, OMEGA, OMEGA_REF, PRESSURE, PRESSURE_MEASURED,
-    VALVE_CURRENT, HIP_TORQUE, LOAD_TORQUE, WEARER_TORQUE,
-) = range(len(HIP_COLUMNS))  # fmt: skip
-HIP_WIDTH = len(HIP_COLUMNS)
-SERVO_COLUMNS = 2  # a wearer servo's joint angle and its reference, rad
+    VALVE_CURRENT, SERVO_TORQUE, LOAD_TORQUE, WEARER_TORQUE,
+) = range(len(SERVO_COLUMNS))  # fmt: skip
+SERVO_WIDTH = len(SERVO_COLUMNS)
+WEARER_JOINT_COLUMNS = 2  # a wearer joint's angle and its reference, rad
 
 
 # Rows of Layout.index (int64) and Layout.value (float64), and how many entries each uses.
 (
-    VALVE, PRESSURE_ACT, ANGLE_SENSOR, VELOCITY_SENSOR, TORQUE_SENSOR, HIP_QPOS, HIP_QVEL,
-    SERVO_CTRL, SERVO_JOINT, SERVO_HIP, SERVO_QPOS, WEARER_CTRL, WEARER_HIP, GAUGE_SENSOR,
-    CHAMBER_ACT, CHAMBER_HIP,
-) = range(16)  # fmt: skip
-VALVE_LIMIT, DISPLACEMENT, SERVO_LEAD = range(3)
-HIP_ROWS = (VALVE, PRESSURE_ACT, ANGLE_SENSOR, VELOCITY_SENSOR, TORQUE_SENSOR, HIP_QPOS, HIP_QVEL)
-SERVO_ROWS = (SERVO_CTRL, SERVO_JOINT, SERVO_HIP, SERVO_QPOS)
+    VALVE, PRESSURE_ACT, ANGLE_SENSOR, VELOCITY_SENSOR, TORQUE_SENSOR, SERVO_QPOS, SERVO_QVEL,
+    SERVO_JOINT, JOINT_CTRL, JOINT_GAIT, JOINT_LEG, JOINT_QPOS, WEARER_CTRL, WEARER_SERVO,
+    GAUGE_SENSOR, CHAMBER_ACT, CHAMBER_SERVO,
+) = range(17)  # fmt: skip
+VALVE_LIMIT, DISPLACEMENT, JOINT_LEAD = range(3)
+SERVO_ROWS = (
+    VALVE, PRESSURE_ACT, ANGLE_SENSOR, VELOCITY_SENSOR, TORQUE_SENSOR, SERVO_QPOS, SERVO_QVEL,
+    SERVO_JOINT,
+)  # fmt: skip
+JOINT_ROWS = (JOINT_CTRL, JOINT_GAIT, JOINT_LEG, JOINT_QPOS)
 
 
 class Layout(NamedTuple):
     """Where the loop finds each part in a compiled model.
 
     Two arrays hold every address and value, one row per kind of entry and one column per
-    part (the rows above): a hip servo's ``index[VALVE, hip]`` is its ctrl index,
-    ``index[PRESSURE_ACT, hip]`` the act address of its P_L, ``index[ANGLE_SENSOR, hip]``
-    (and VELOCITY, TORQUE) the sensordata address of its delayed sensors, HIP_QPOS and
-    HIP_QVEL its joint's; a wearer servo's SERVO_CTRL, SERVO_JOINT (exo.physics.gait.KNEE or ANKLE),
-    SERVO_HIP (the leg it is on) and SERVO_QPOS; a wearer hip torque's WEARER_CTRL and
-    WEARER_HIP; a logged sensor's GAUGE_SENSOR; a two-chamber servo's CHAMBER_ACT (the act
-    address of P2) and CHAMBER_HIP. ``value[VALVE_LIMIT, hip]`` is the plant's valve limit
-    (V), ``value[DISPLACEMENT, hip]`` its Omega1*R (m^3/rad), ``value[SERVO_LEAD, servo]``
-    how far (s) a servo's target leads its reference. (Two arrays, not one per row: the
-    compiled loop passes them by reference count, which costs per array.)
+    part (the rows above): a hydraulic servo's ``index[VALVE, servo]`` is its ctrl index,
+    ``index[PRESSURE_ACT, servo]`` the act address of its P_L, ``index[ANGLE_SENSOR,
+    servo]`` (and VELOCITY, TORQUE) the sensordata address of its delayed sensors,
+    SERVO_QPOS and SERVO_QVEL its joint's, SERVO_JOINT which joint of its leg it drives
+    (exo.core.load.HIP, KNEE or ANKLE); a wearer joint's JOINT_CTRL, JOINT_GAIT (the same
+    HIP, KNEE or ANKLE), JOINT_LEG (the leg it is on) and JOINT_QPOS; a wearer torque's
+    WEARER_CTRL and WEARER_SERVO; a logged sensor's GAUGE_SENSOR; a two-chamber servo's
+    CHAMBER_ACT (the act address of P2) and CHAMBER_SERVO. ``value[VALVE_LIMIT, servo]`` is
+    the plant's valve limit (V), ``value[DISPLACEMENT, servo]`` its Omega1*R (m^3/rad),
+    ``value[JOINT_LEAD, joint]`` how far (s) a wearer joint's target leads its reference.
+    (Two arrays, not one per row: the compiled loop passes them by reference count, which
+    costs per array.)
     """
 
-    index: object  # int64[16, width]
+    index: object  # int64[17, width]
     value: object  # float64[3, width]
-    hips: int
     servos: int
+    wearer_joints: int
     wearers: int
     gauges: int
     chambers: int
     wearer_gain: float  # N m per N m/kg of normative moment (fraction * body mass)
     chamber_eta: float  # Omega2/Omega1 of the plant: P1 = P_L + eta*P2
-    columns: int  # trace columns: 1 + hips*HIP_WIDTH + servos*SERVO_COLUMNS + gauges + 2*chambers
+    columns: int  # trace columns: 1 + servos*SERVO_WIDTH + wearer_joints*2 + gauges + 2*chambers
 
     def entries(self, row, values=False):
         """The used entries of an index row (or, with ``values``, of a value row)."""
         if values:
-            count = self.servos if row == SERVO_LEAD else self.hips
+            count = self.wearer_joints if row == JOINT_LEAD else self.servos
             return self.value[row, :count]
-        counts = {WEARER_CTRL: self.wearers, WEARER_HIP: self.wearers,
+        counts = {WEARER_CTRL: self.wearers, WEARER_SERVO: self.wearers,
                   GAUGE_SENSOR: self.gauges, CHAMBER_ACT: self.chambers,
-                  CHAMBER_HIP: self.chambers}  # fmt: skip
-        count = self.servos if row in SERVO_ROWS else counts.get(row, self.hips)
+                  CHAMBER_SERVO: self.chambers}  # fmt: skip
+        count = self.wearer_joints if row in JOINT_ROWS else counts.get(row, self.servos)
         return self.index[row, :count]
 
 
 class LoopConfig(NamedTuple):
     """Everything constant during a rollout."""
 
-    controllers: tuple  # each hip's controller gains (NamedTuples of the controller's type)
+    controllers: tuple  # each servo's controller gains (NamedTuples of the controller's type)
     reference: Reference
     layout: Layout
     timestep: float  # s, of the physics
@@ -117,8 +123,8 @@ class LoopConfig(NamedTuple):
 class LoopState(NamedTuple):
     """Mutable state, preallocated: nothing is allocated per step."""
 
-    controllers: tuple  # one controller state per hip
-    noise: object  # float64[steps, H, 3]: measurement noise per step (or shape [0, H, 3])
+    controllers: tuple  # one controller state per servo
+    noise: object  # float64[steps, S, 3]: measurement noise per step (or shape [0, S, 3])
     last: object  # float64[columns]: this step's trace row, as far as it is known
 
 
@@ -133,19 +139,29 @@ def physics_step2(model, data):
 
 
 @kernel
-def hip_column(hip, quantity):
-    """Trace column of one of a hip's HIP_COLUMNS."""
-    return 1 + hip * HIP_WIDTH + quantity
+def servo_column(servo, quantity):
+    """Trace column of one of a servo's SERVO_COLUMNS."""
+    return 1 + servo * SERVO_WIDTH + quantity
 
 
 @kernel
-def measured(sensordata, layout, hip, noise):
-    """The late (angle rad, velocity rad/s, load pressure Pa) the controller of ``hip``
+def wearer_joint_target(pose, layout, joint):
+    """The position-servo target of a wearer joint, rad: its reference in ``pose`` (the
+    leg's (q, q', q'', q''') per joint) leading by its JOINT_LEAD times the velocity."""
+    reference = pose[layout.index[JOINT_GAIT, joint]]
+    return reference[0] + layout.value[JOINT_LEAD, joint] * reference[1]
+
+
+@kernel
+def measured(sensordata, layout, servo, noise):
+    """The late (angle rad, velocity rad/s, load pressure Pa) the controller of ``servo``
     sees, with ``noise`` (3 values) added."""
     index = layout.index
-    angle = sensordata[index[ANGLE_SENSOR, hip]] + noise[0]
-    velocity = sensordata[index[VELOCITY_SENSOR, hip]] + noise[1]
-    pressure = sensordata[index[TORQUE_SENSOR, hip]] / layout.value[DISPLACEMENT, hip] + noise[2]
+    angle = sensordata[index[ANGLE_SENSOR, servo]] + noise[0]
+    velocity = sensordata[index[VELOCITY_SENSOR, servo]] + noise[1]
+    pressure = (
+        sensordata[index[TORQUE_SENSOR, servo]] / layout.value[DISPLACEMENT, servo] + noise[2]
+    )
     return angle, velocity, pressure
 
 
@@ -154,22 +170,22 @@ def record(t, qpos, qvel, act, sensordata, layout, last):
     """Complete ``last`` with the plant's state at t: the trace row."""
     index = layout.index
     last[0] = t
-    for hip in range(layout.hips):
-        pressure = act[index[PRESSURE_ACT, hip]]
-        last[hip_column(hip, THETA)] = qpos[index[HIP_QPOS, hip]]
-        last[hip_column(hip, OMEGA)] = qvel[index[HIP_QVEL, hip]]
-        last[hip_column(hip, PRESSURE)] = pressure
-        last[hip_column(hip, HIP_TORQUE)] = pressure * layout.value[DISPLACEMENT, hip]
-    first_servo = 1 + layout.hips * HIP_WIDTH
     for servo in range(layout.servos):
-        last[first_servo + SERVO_COLUMNS * servo] = qpos[index[SERVO_QPOS, servo]]
-    first_gauge = first_servo + SERVO_COLUMNS * layout.servos
+        pressure = act[index[PRESSURE_ACT, servo]]
+        last[servo_column(servo, THETA)] = qpos[index[SERVO_QPOS, servo]]
+        last[servo_column(servo, OMEGA)] = qvel[index[SERVO_QVEL, servo]]
+        last[servo_column(servo, PRESSURE)] = pressure
+        last[servo_column(servo, SERVO_TORQUE)] = pressure * layout.value[DISPLACEMENT, servo]
+    first_joint = 1 + layout.servos * SERVO_WIDTH
+    for joint in range(layout.wearer_joints):
+        last[first_joint + WEARER_JOINT_COLUMNS * joint] = qpos[index[JOINT_QPOS, joint]]
+    first_gauge = first_joint + WEARER_JOINT_COLUMNS * layout.wearer_joints
     for gauge in range(layout.gauges):
         last[first_gauge + gauge] = sensordata[index[GAUGE_SENSOR, gauge]]
     first_chamber = first_gauge + layout.gauges
     for chamber in range(layout.chambers):
         chamber_2 = act[index[CHAMBER_ACT, chamber]]
-        pressure = act[index[PRESSURE_ACT, index[CHAMBER_HIP, chamber]]]
+        pressure = act[index[PRESSURE_ACT, index[CHAMBER_SERVO, chamber]]]
         last[first_chamber + 2 * chamber] = pressure + layout.chamber_eta * chamber_2
         last[first_chamber + 2 * chamber + 1] = chamber_2
 
@@ -177,10 +193,10 @@ def record(t, qpos, qvel, act, sensordata, layout, last):
 @kernel
 def status(qpos, qvel, act, layout, divergence_angle):
     """RUNNING, or why the run diverged: NOT_FINITE or BEYOND_ANGLE."""
-    for hip in range(layout.hips):
-        theta = qpos[layout.index[HIP_QPOS, hip]]
-        finite = math.isfinite(theta) and math.isfinite(qvel[layout.index[HIP_QVEL, hip]])
-        if not (finite and math.isfinite(act[layout.index[PRESSURE_ACT, hip]])):
+    for servo in range(layout.servos):
+        theta = qpos[layout.index[SERVO_QPOS, servo]]
+        finite = math.isfinite(theta) and math.isfinite(qvel[layout.index[SERVO_QVEL, servo]])
+        if not (finite and math.isfinite(act[layout.index[PRESSURE_ACT, servo]])):
             return NOT_FINITE
         if abs(theta) > divergence_angle:
             return BEYOND_ANGLE
@@ -194,64 +210,64 @@ def run_steps(
     """Run up to ``steps`` closed-loop steps from time t (s), logging every ``log_every``
     steps into ``log`` from ``row`` on.
 
-    Each step, for every hip: the leg's reference; the wearer's knee and ankle servo
-    targets from its pose (each leading by its SERVO_LEAD times the velocity) and the
-    wearer's own hip torque, when the reference is periodic; then, every ``control_every``
-    steps, the late measurements and the controller's valve current, clamped to the plant's
-    valve. The references and the controller's quantities go to ``state.last``, the trace
-    row. (One function: the compiled loop pays for every call that passes the
-    configuration.)
+    Each step, for every servo: its leg's reference; the wearer joints' targets
+    (:func:`wearer_joint_target`) and the wearer's own torque, when the reference is
+    periodic; then, every ``control_every`` steps, the late measurements and the
+    controller's valve current, clamped to the plant's valve. The references and the
+    controller's quantities go to ``state.last``, the trace row. (One function: the
+    compiled loop pays for every call that passes the configuration.)
 
     Returns (steps done, rows written, status); stops early, as NOT_FINITE or
-    BEYOND_ANGLE, when the state is no longer finite or a hip's |theta| exceeds the
+    BEYOND_ANGLE, when the state is no longer finite or a servo's |theta| exceeds the
     divergence angle.
     """
     dt = cfg.timestep
     layout = cfg.layout
     index = layout.index
     last = state.last
-    first_servo = 1 + layout.hips * HIP_WIDTH
+    first_joint = 1 + layout.servos * SERVO_WIDTH
     to_control = -first_step % cfg.control_every  # steps until the next control, log row
     to_log = -first_step % cfg.log_every
     for k in range(steps):
         physics_step1(model, data)
-        for hip in range(layout.hips):
-            reference, pose = leg_reference(cfg.reference, hip, t)
+        for servo in range(layout.servos):
+            driven = index[SERVO_JOINT, servo]
+            pose = leg_reference(cfg.reference, servo, driven, t)
             if cfg.reference.periodic:
-                for servo in range(layout.servos):
-                    if index[SERVO_HIP, servo] == hip:
-                        offset = 0 if index[SERVO_JOINT, servo] == KNEE else 3
-                        lead = layout.value[SERVO_LEAD, servo]
-                        ctrl[index[SERVO_CTRL, servo]] = pose[offset] + lead * pose[offset + 1]
-                        last[first_servo + SERVO_COLUMNS * servo + 1] = pose[offset]
+                for joint in range(layout.wearer_joints):
+                    if index[JOINT_LEG, joint] == servo:
+                        ctrl[index[JOINT_CTRL, joint]] = wearer_joint_target(pose, layout, joint)
+                        gait_joint = index[JOINT_GAIT, joint]
+                        last[first_joint + WEARER_JOINT_COLUMNS * joint + 1] = pose[gait_joint][0]
                 for wearer in range(layout.wearers):
-                    if index[WEARER_HIP, wearer] == hip:
-                        moment = hip_moment(cfg.reference.gait, t, cfg.reference.lags[hip])
+                    if index[WEARER_SERVO, wearer] == servo:
+                        moment = hip_moment(cfg.reference.gait, t, cfg.reference.lags[servo])
                         ctrl[index[WEARER_CTRL, wearer]] = layout.wearer_gain * moment
-                        last[hip_column(hip, WEARER_TORQUE)] = layout.wearer_gain * moment
+                        last[servo_column(servo, WEARER_TORQUE)] = layout.wearer_gain * moment
             if to_control != 0:
                 continue
             noise = (0.0, 0.0, 0.0)
             if state.noise.shape[0] > 0:
                 noise = (
-                    state.noise[k, hip, 0],
-                    state.noise[k, hip, 1],
-                    state.noise[k, hip, 2],
+                    state.noise[k, servo, 0],
+                    state.noise[k, servo, 1],
+                    state.noise[k, servo, 2],
                 )
-            late = measured(sensordata, layout, hip, noise)
+            late = measured(sensordata, layout, servo, noise)
+            reference = pose[driven]
             current, theta_hat, load_torque = registry.step(
-                cfg.controllers[hip], state.controllers[hip], t, late, reference, pose
+                cfg.controllers[servo], state.controllers[servo], t, late, reference, pose
             )
-            limit = layout.value[VALVE_LIMIT, hip]
+            limit = layout.value[VALVE_LIMIT, servo]
             current = min(max(current, -limit), limit)
-            ctrl[index[VALVE, hip]] = current
-            last[hip_column(hip, THETA_REF)] = reference[0]
-            last[hip_column(hip, THETA_MEASURED)] = late[0]
-            last[hip_column(hip, PRESSURE_MEASURED)] = late[2]
-            last[hip_column(hip, THETA_HAT)] = theta_hat
-            last[hip_column(hip, OMEGA_REF)] = reference[1]
-            last[hip_column(hip, VALVE_CURRENT)] = current
-            last[hip_column(hip, LOAD_TORQUE)] = load_torque
+            ctrl[index[VALVE, servo]] = current
+            last[servo_column(servo, THETA_REF)] = reference[0]
+            last[servo_column(servo, THETA_MEASURED)] = late[0]
+            last[servo_column(servo, PRESSURE_MEASURED)] = late[2]
+            last[servo_column(servo, THETA_HAT)] = theta_hat
+            last[servo_column(servo, OMEGA_REF)] = reference[1]
+            last[servo_column(servo, VALVE_CURRENT)] = current
+            last[servo_column(servo, LOAD_TORQUE)] = load_torque
         to_control = cfg.control_every - 1 if to_control == 0 else to_control - 1
         if to_log == 0 and row < log.shape[0]:
             record(t, qpos, qvel, act, sensordata, layout, last)

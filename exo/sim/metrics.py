@@ -30,29 +30,23 @@ def settling_time(t, theta, reference, step_start, amplitude):
     return float(t[last_outside[-1] + 1] - step_start)
 
 
-def hip_suffixes(rollout):
-    """The suffix of each hip's trace columns: ("",) for one hip, ("_left", "_right")..."""
-    return tuple(
-        name[len("theta_ref") :] for name in rollout.columns if name.startswith("theta_ref")
-    )
-
-
-def compute(rollout, scenario):
+def compute(rollout, scenario, the_domain=None):
     """The metrics dict written to metrics.json (SI units; null where undefined). With
-    several hips the errors are of all hips together, and each hip's follow by suffix."""
+    several servos the errors are of all servos together, and each servo's follow by the
+    side of its leg; ``the_domain`` (the scenario's unless given) adds its own scores."""
     t = rollout.column("t")
     scored = t >= scenario.metrics.start
-    suffixes = hip_suffixes(rollout)
+    servos = rollout.layout.servos
 
-    def hips(quantity):
-        return np.stack([rollout.column(quantity + suffix) for suffix in suffixes])
+    def each(role):
+        return np.stack([rollout.column(getattr(servo, role)) for servo in servos])
 
-    errors = (hips("theta") - hips("theta_ref"))[:, scored]
+    errors = (each("angle") - each("reference"))[:, scored]
     rms = np.sqrt(np.mean(errors**2)) if errors.size else math.nan
     peak = np.max(np.abs(errors)) if errors.size else math.nan
     hydraulics = scenario.plant.hydraulics
-    pressure = hips("pressure")[:, scored]
-    current = hips("valve_current")[:, scored]
+    pressure = each("pressure")[:, scored]
+    current = each("valve_current")[:, scored]
     span = hydraulics.supply_pressure - hydraulics.min_pressure
     at_pressure_limit = (pressure > hydraulics.supply_pressure - LIMIT_BAND * span) | (
         pressure < hydraulics.min_pressure + LIMIT_BAND * span
@@ -60,15 +54,15 @@ def compute(rollout, scenario):
     at_valve_limit = np.abs(current) > (1 - LIMIT_BAND) * hydraulics.max_valve_current
     samples = errors.shape[1]
     scored_time = t[scored][-1] - t[scored][0] if samples > 1 else math.nan
-    variation = np.sum(np.abs(np.diff(current, axis=1))) / len(suffixes)
+    variation = np.sum(np.abs(np.diff(current, axis=1))) / len(servos)
     result = {
         "rms_error_rad": _finite_or_none(rms),
         "max_error_rad": _finite_or_none(peak),
         "rms_error_deg": _finite_or_none(math.degrees(rms)),
         "max_error_deg": _finite_or_none(math.degrees(peak)),
-        "max_abs_pressure_pa": _finite_or_none(np.max(np.abs(hips("pressure")))),
-        "max_abs_hip_torque_nm": _finite_or_none(np.max(np.abs(hips("hip_torque")))),
-        "max_abs_valve_current": _finite_or_none(np.max(np.abs(hips("valve_current")))),
+        "max_abs_pressure_pa": _finite_or_none(np.max(np.abs(each("pressure")))),
+        "max_abs_hip_torque_nm": _finite_or_none(np.max(np.abs(each("torque")))),
+        "max_abs_valve_current": _finite_or_none(np.max(np.abs(each("valve_current")))),
         "pressure_limit_fraction": _finite_or_none(
             np.mean(at_pressure_limit) if samples else math.nan
         ),
@@ -79,15 +73,13 @@ def compute(rollout, scenario):
             variation / scored_time if samples > 1 else math.nan
         ),
     }
-    if len(suffixes) > 1:
-        for suffix, error in zip(suffixes, errors, strict=True):
-            hip_rms = np.sqrt(np.mean(error**2)) if samples else math.nan
-            hip_peak = np.max(np.abs(error)) if samples else math.nan
-            result[f"rms_error_deg{suffix}"] = _finite_or_none(math.degrees(hip_rms))
-            result[f"max_error_deg{suffix}"] = _finite_or_none(math.degrees(hip_peak))
-    scores = getattr(plant.domain(scenario), "scores", None)
-    if scores is not None:
-        result.update(scores(rollout, scenario, scored))
+    if len(servos) > 1:
+        for servo, error in zip(servos, errors, strict=True):
+            servo_rms = np.sqrt(np.mean(error**2)) if samples else math.nan
+            servo_peak = np.max(np.abs(error)) if samples else math.nan
+            result[f"rms_error_deg{servo.key_suffix}"] = _finite_or_none(math.degrees(servo_rms))
+            result[f"max_error_deg{servo.key_suffix}"] = _finite_or_none(math.degrees(servo_peak))
+    result.update((the_domain or plant.domain(scenario)).scores(rollout, scenario, scored))
     result.update({
         "diverged": bool(rollout.diverged),
         "simulated_time_s": float(rollout.steps * scenario.timestep),
@@ -99,9 +91,9 @@ def compute(rollout, scenario):
         "message": rollout.message,
     })  # fmt: skip
     if scenario.reference.kind == "step":
-        first = suffixes[0]
+        first = servos[0]
         result["settling_time_s"] = settling_time(
-            t, rollout.column("theta" + first), rollout.column("theta_ref" + first),
+            t, rollout.column(first.angle), rollout.column(first.reference),
             scenario.reference.start, scenario.reference.amplitude,
         )  # fmt: skip
     return result

@@ -2,10 +2,11 @@
 
 A compiled plant depends on every setting but the controller's, the reference's, the
 scoring's and the run's own (duration, log rate, seed, backend, description), less the
-sections a domain's plant reads (its ``PLANT_READS``: the treadmill's belt is matched to the
-gait): the cache key is all the others, so a new plant section can never reuse a stale
-model. The controller's nominal load is keyed the same way, with the controller's beliefs
-added.
+sections a domain's plant reads (its ``plant_reads``: the treadmill's belt is matched to the
+gait): the cache key is the domain and all the others, so a new plant section can never
+reuse a stale model. The controller's nominal load is keyed the same way, with the
+controller's beliefs added. Each function takes the scenario's domain, or ``the_domain``
+(a :class:`exo.sim.domains.base.Domain` not listed in DOMAINS).
 """
 
 import functools
@@ -21,43 +22,42 @@ CONTROL_SIDE = {"description", "duration", "log_rate", "seed", "backend", "refer
 
 
 def domain(scenario):
-    """The domain module of a scenario."""
+    """The Domain of a scenario."""
     return DOMAINS[scenario.model]
 
 
-def _physics(scenario):
-    reads = set(getattr(domain(scenario), "PLANT_READS", ()))
-    return scenario.model_dump(mode="json", exclude=CONTROL_SIDE - reads)
+def _physics(scenario, the_domain):
+    return scenario.model_dump(mode="json", exclude=CONTROL_SIDE - set(the_domain.plant_reads))
 
 
 @functools.lru_cache(maxsize=32)
-def _compiled_plant(key):
-    scenario = Scenario.model_validate_json(key)
-    return domain(scenario).spec(scenario).compile()
+def _compiled_plant(the_domain, key):
+    return the_domain.spec(Scenario.model_validate_json(key)).compile()
 
 
-def plant_model(scenario):
+def plant_model(scenario, the_domain=None):
     """The compiled MjModel of the scenario's plant, its sensors delayed.
 
     Compiled models are cached and shared (MuJoCo only reads them while stepping): a batch
     of rollouts on one plant compiles it once. Do not modify the returned model; copy it.
     """
-    return _compiled_plant(json.dumps(_physics(scenario), sort_keys=True))
+    the_domain = the_domain or domain(scenario)
+    return _compiled_plant(the_domain, json.dumps(_physics(scenario, the_domain), sort_keys=True))
 
 
 @functools.lru_cache(maxsize=32)
-def _nominal_loads(key):
-    scenario = Scenario.model_validate_json(key)
-    return domain(scenario).nominal_loads(scenario)
+def _nominal_loads(the_domain, key):
+    return the_domain.nominal_loads(Scenario.model_validate_json(key))
 
 
-def nominal(scenario):
-    """The Nominal model of each hip's controller: believed servo and load, timing."""
-    tree = _physics(scenario)
+def nominal(scenario, the_domain=None):
+    """The Nominal model of each servo's controller: believed servo and load, timing."""
+    the_domain = the_domain or domain(scenario)
+    tree = _physics(scenario, the_domain)
     tree["controller"] = scenario.controller.model_dump(
         mode="json", include={"nominal", "load_model"}
     )
-    loads = _nominal_loads(json.dumps(tree, sort_keys=True))
+    loads = _nominal_loads(the_domain, json.dumps(tree, sort_keys=True))
     servo = scenario.nominal_hydraulics().servo_model()
     periodic = scenario.reference.kind in PERIODIC_KINDS
     return tuple(

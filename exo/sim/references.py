@@ -1,9 +1,9 @@
-"""The hip reference of a scenario, and the wearer's knee and ankle that go with it.
+"""The reference of a scenario's servos, and the wearer's joints that go with it.
 
 A reference is either a test signal (:mod:`exo.core.signals`: step, sine, chirp,
-constant) for the hip alone, or a periodic task of the whole leg (:mod:`exo.physics.gait`: the
-normative gait, sit-to-stand), which also gives the knee and ankle the wearer follows and
-the wearer's own hip moment.
+constant) for the servo's joint alone, or a periodic task of the whole leg
+(:mod:`exo.physics.gait`: the normative gait, sit-to-stand), which also gives the joints
+the wearer follows and the wearer's own hip moment.
 """
 
 from typing import Literal, NamedTuple
@@ -12,6 +12,7 @@ import numpy as np
 from pydantic import Field
 
 from exo.core.kernel import kernel
+from exo.core.load import ANKLE, HIP, KNEE
 from exo.core.signals import CONSTANT, SIGNAL_KINDS, Signal, SignalSettings, evaluate, signal
 from exo.physics import gait
 from exo.physics.gait import GaitReference, leg_references
@@ -50,13 +51,13 @@ class ReferenceSettings(SignalSettings):
 
 
 class Reference(NamedTuple):
-    """A hip reference: ``gait``'s when ``periodic``, else ``signal``'s; each leg's gait
+    """A servo reference: ``gait``'s when ``periodic``, else ``signal``'s; each leg's gait
     runs its ``lags`` behind (both legs of a walker half a stride apart)."""
 
     periodic: bool
     signal: Signal  # rad
     gait: GaitReference  # hip, knee, ankle (rad) and the wearer's hip moment (N m/kg)
-    lags: object  # float64[H]: s, each hip's leg
+    lags: object  # float64[L]: s, each leg's
     starts: object  # float64[H, 4]: each leg's series at t = 0, unscaled, for the ramp-in
 
 
@@ -75,7 +76,7 @@ def gait_reference(settings, kind):
 
 
 def reference(settings, lags=(0.0,), coefficients=None):
-    """The Reference of resolved ReferenceSettings for legs ``lags`` s behind (one per hip);
+    """The Reference of resolved ReferenceSettings for legs ``lags`` s behind (one per servo);
     ``coefficients`` replace the normative gait's series (a domain's own gait)."""
     lags = np.array(lags, dtype=float)
     if settings.kind in PERIODIC_KINDS:
@@ -94,22 +95,24 @@ def reference(settings, lags=(0.0,), coefficients=None):
 
 
 @kernel
-def leg_reference(reference, hip, t):
-    """(hip reference and three derivatives), (knee, knee', knee'', ankle, ankle', ankle'')
-    of the leg of ``hip`` at t (s): angles in rad. A signal leaves the knee and ankle at
-    rest."""
+def leg_reference(reference, leg, joint, t):
+    """The (q, q', q'', q''') of the hip, the knee and the ankle (rad) of ``leg`` at t (s),
+    whose servo drives ``joint`` (exo.core.load.HIP, KNEE or ANKLE): a signal drives that
+    joint alone and leaves the others at rest."""
     if not reference.periodic:
-        return evaluate(reference.signal, t), (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    hip_ref, knee, ankle = leg_references(
-        reference.gait, t, reference.lags[hip], reference.starts[hip]
-    )
-    return hip_ref, (knee[0], knee[1], knee[2], ankle[0], ankle[1], ankle[2])
+        driven = evaluate(reference.signal, t)
+        rest = (0.0, 0.0, 0.0, 0.0)
+        return (
+            driven if joint == HIP else rest, driven if joint == KNEE else rest,
+            driven if joint == ANKLE else rest,
+        )  # fmt: skip
+    return leg_references(reference.gait, t, reference.lags[leg], reference.starts[leg])
 
 
-def initial_pose(reference, hip):
-    """(hip, knee, ankle) of the leg of ``hip`` at t = 0, rad: the periodic task's first pose,
-    or standing (a signal, a step at t = 0 included, starts from rest at zero)."""
+def initial_pose(reference, leg, joint):
+    """(hip, knee, ankle) of ``leg`` at t = 0, rad: the periodic task's first pose, or
+    standing (a signal, a step at t = 0 included, starts from rest at zero)."""
     if not reference.periodic:
         return 0.0, 0.0, 0.0
-    (angle, _, _, _), (knee, _, _, ankle, _, _) = leg_reference(reference, hip, 0.0)
-    return angle, knee, ankle
+    hip, knee, ankle = leg_reference(reference, leg, joint, 0.0)
+    return hip[0], knee[0], ankle[0]

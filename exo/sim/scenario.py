@@ -218,7 +218,7 @@ class Scenario(_Section):
     description: str = Field("", description="one line saying what the scenario shows")
     model: Literal[tuple(DOMAINS)] = Field(
         "paper-bench",
-        description="; ".join(f"{name}: {domain.DESCRIPTION}" for name, domain in DOMAINS.items()),
+        description="; ".join(f"{name}: {domain.description}" for name, domain in DOMAINS.items()),
     )
     duration: float = Field(5.0, gt=0, le=3600, description="simulated time, s")
     # at 1e-6 s a 10 s delay needs 1e7 history samples, within MuJoCo's 2^24

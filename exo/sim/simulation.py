@@ -1,8 +1,8 @@
 """Run a scenario: its compiled plant, its controllers, the closed loop, the trace.
 
 ``simulate(scenario)`` returns a :class:`Rollout` whose trace holds the domain's columns
-(:func:`exo.sim.domains.parts.columns`) at the scenario's log rate. A run that diverges stops
-there, says so, and keeps what it computed.
+(its :class:`exo.sim.domains.trace.TraceLayout`) at the scenario's log rate. A run that
+diverges stops there, says so, and keeps what it computed.
 """
 
 import dataclasses
@@ -12,7 +12,6 @@ import mujoco
 import numpy as np
 
 from exo.controllers import registry
-from exo.physics import gait
 from exo.physics.actuator import hydraulic_callback
 from exo.sim import loop, native, plant, references
 from exo.sim.domains import parts
@@ -51,14 +50,21 @@ class Rollout:
     """The outcome of one run."""
 
     trace: np.ndarray  # rows x len(columns)
-    columns: tuple
-    units: tuple  # of each column
+    layout: object  # the domain's TraceLayout: what each column holds
     diverged: bool
     message: str
     steps: int
     wall_time: float  # s, stepping only
     backend: str
     warnings: list = dataclasses.field(default_factory=list)  # MuJoCo's, one line each
+
+    @property
+    def columns(self):
+        return self.layout.columns
+
+    @property
+    def units(self):
+        return self.layout.units
 
     def column(self, name):
         """One trace column by name."""
@@ -74,19 +80,21 @@ def log_every(scenario):
     return max(1, round(1.0 / (scenario.log_rate * scenario.timestep)))
 
 
-def loop_config(scenario, model, controllers=None):
+def loop_config(scenario, model, controllers=None, the_domain=None):
     """The LoopConfig of a scenario on its compiled plant model; ``controllers`` (gains,
-    one per hip) replace the scenario's controller (the environment's actions)."""
-    domain = plant.domain(scenario)
+    one per servo) replace the scenario's controller (the environment's actions);
+    ``the_domain`` the scenario's domain."""
+    domain = the_domain or plant.domain(scenario)
     if controllers is None:
         controller = registry.CONTROLLERS[scenario.controller.kind]
         controllers = tuple(
-            controller.gains(scenario.controller, nominal) for nominal in plant.nominal(scenario)
+            controller.gains(scenario.controller, nominal)
+            for nominal in plant.nominal(scenario, domain)
         )
     return LoopConfig(
         controllers=controllers,
         reference=domain.reference(scenario),
-        layout=parts.layout(model, domain.model_parts(scenario), domain.wearer_gain(scenario)),
+        layout=parts.layout(model, domain.parts(scenario), domain.wearer_gain(scenario)),
         timestep=scenario.timestep,
         control_every=round(scenario.controller.period / scenario.timestep),
         log_every=log_every(scenario),
@@ -94,44 +102,51 @@ def loop_config(scenario, model, controllers=None):
     )
 
 
-def initial_state(model, data, scenario, cfg, pressure=None):
+def initial_state(model, data, scenario, cfg, pressure=None, the_domain=None):
     """Put the plant at rest at the reference's first pose of every leg
-    (``plant.initial_angle`` overriding the hips'), placed by its domain (a walker's
-    pelvis set down on the belt), each load pressure holding its leg against gravity unless
-    ``pressure`` (Pa) is given; the sensor histories agree with that rest. Returns the
-    (hip angles rad, pressures Pa) of every hip."""
+    (``plant.initial_angle`` overriding the servos' joints), placed by its domain (a
+    walker's pelvis set down on the belt), each load pressure holding its leg against
+    gravity unless ``pressure`` (Pa) is given; the sensor histories agree with that rest.
+    Returns the (servo angles rad, pressures Pa) of every servo."""
     layout = cfg.layout
     mujoco.mj_resetData(model, data)
-    angles = np.zeros(layout.hips)
-    for h in range(layout.hips):
-        angle, knee, ankle = references.initial_pose(cfg.reference, h)
+    angles = np.zeros(layout.servos)
+    for s in range(layout.servos):
+        driven = layout.index[loop.SERVO_JOINT, s]
+        pose = references.initial_pose(cfg.reference, s, driven)
+        angle = pose[driven]
         if scenario.plant.initial_angle is not None:
             angle = scenario.plant.initial_angle
-        angles[h] = angle
-        data.qpos[layout.index[loop.HIP_QPOS, h]] = angle
-        for servo in range(layout.servos):
-            if layout.index[loop.SERVO_HIP, servo] == h:
-                joint = knee if layout.index[loop.SERVO_JOINT, servo] == gait.KNEE else ankle
-                data.qpos[layout.index[loop.SERVO_QPOS, servo]] = joint
-                data.ctrl[layout.index[loop.SERVO_CTRL, servo]] = joint
-    plant.domain(scenario).place(model, data)
+        angles[s] = angle
+        data.qpos[layout.index[loop.SERVO_QPOS, s]] = angle
+        start = references.leg_reference(cfg.reference, s, driven, 0.0)
+        for joint in range(layout.wearer_joints):
+            if layout.index[loop.JOINT_LEG, joint] == s:
+                data.qpos[layout.index[loop.JOINT_QPOS, joint]] = pose[
+                    layout.index[loop.JOINT_GAIT, joint]
+                ]
+                target = loop.wearer_joint_target(start, layout, joint)
+                data.ctrl[layout.index[loop.JOINT_CTRL, joint]] = target
+    (the_domain or plant.domain(scenario)).place(model, data)
     displacement = layout.entries(loop.DISPLACEMENT, values=True)
     if pressure is None:
         mujoco.mj_forward(model, data)
-        pressures = data.qfrc_bias[layout.entries(loop.HIP_QVEL)] / displacement
+        pressures = data.qfrc_bias[layout.entries(loop.SERVO_QVEL)] / displacement
     else:
-        pressures = np.full(layout.hips, float(pressure))
+        pressures = np.full(layout.servos, float(pressure))
     data.act[layout.entries(loop.PRESSURE_ACT)] = pressures
     hydraulics = scenario.plant.hydraulics
-    chambers = zip(layout.entries(loop.CHAMBER_ACT), layout.entries(loop.CHAMBER_HIP), strict=True)
-    for chamber, h in chambers:
-        data.act[chamber] = hydraulics.null_pressures(pressures[h])[1]
+    chambers = zip(
+        layout.entries(loop.CHAMBER_ACT), layout.entries(loop.CHAMBER_SERVO), strict=True
+    )
+    for chamber, s in chambers:
+        data.act[chamber] = hydraulics.null_pressures(pressures[s])[1]
     mujoco.mj_forward(model, data)
     rest = {}
-    for h in range(layout.hips):
-        rest[layout.index[loop.ANGLE_SENSOR, h]] = angles[h]
-        rest[layout.index[loop.VELOCITY_SENSOR, h]] = 0.0
-        rest[layout.index[loop.TORQUE_SENSOR, h]] = pressures[h] * displacement[h]
+    for s in range(layout.servos):
+        rest[layout.index[loop.ANGLE_SENSOR, s]] = angles[s]
+        rest[layout.index[loop.VELOCITY_SENSOR, s]] = 0.0
+        rest[layout.index[loop.TORQUE_SENSOR, s]] = pressures[s] * displacement[s]
     for sensor in range(model.nsensor):
         nsample = int(model.sensor_history[sensor, 0])
         if nsample > 0:
@@ -151,18 +166,17 @@ def choose_backend(requested):
 
 
 class ClosedLoop:
-    """A scenario's model, data and controller states, ready to step."""
+    """A scenario's model, data and controller states, ready to step; ``the_domain`` is the
+    scenario's domain unless given."""
 
-    def __init__(self, scenario, backend=None, controllers=None):
+    def __init__(self, scenario, backend=None, controllers=None, the_domain=None):
         self.scenario = scenario
+        self.domain = the_domain or plant.domain(scenario)
         self.backend = choose_backend(backend or scenario.backend)
-        self.model = plant.plant_model(scenario)
+        self.model = plant.plant_model(scenario, self.domain)
         self.data = mujoco.MjData(self.model)
-        self.cfg = loop_config(scenario, self.model, controllers)
-        self.columns, self.units = parts.columns(
-            plant.domain(scenario).model_parts(scenario),
-            scenario.plant.hydraulics.model == "two-chamber",
-        )
+        self.cfg = loop_config(scenario, self.model, controllers, self.domain)
+        self.trace_layout = self.domain.trace(scenario)
         self.steps = int(round(scenario.duration / scenario.timestep))
         self.rows = self.steps // self.cfg.log_every + 1
         noise = scenario.sensor.noise
@@ -170,19 +184,21 @@ class ClosedLoop:
         self.reset()
 
     @property
-    def hips(self):
-        return self.cfg.layout.hips
+    def servos(self):
+        return self.cfg.layout.servos
 
     def reset(self, pressure=None):
         """Back to t = 0 at rest, controller states and noise sequence included; the load
         pressures hold the legs unless ``pressure`` (Pa) is given."""
-        angles, pressures = initial_state(self.model, self.data, self.scenario, self.cfg, pressure)
+        angles, pressures = initial_state(
+            self.model, self.data, self.scenario, self.cfg, pressure, self.domain
+        )
         self.state = LoopState(
             controllers=tuple(
                 registry.STATES[type(gains)](gains, angle, p)
                 for gains, angle, p in zip(self.cfg.controllers, angles, pressures, strict=True)
             ),
-            noise=np.zeros((0, self.hips, 3)),
+            noise=np.zeros((0, self.servos, 3)),
             last=np.zeros(self.cfg.layout.columns),
         )
         self.rng = np.random.default_rng(self.scenario.seed)
@@ -192,10 +208,10 @@ class ClosedLoop:
         self.wall_time = 0.0
 
     def noise(self, steps):
-        """float64[steps, hips, 3] of measurement noise, drawn from the run's generator."""
+        """float64[steps, servos, 3] of measurement noise, drawn from the run's generator."""
         if not self.noise_std.any():
-            return np.zeros((0, self.hips, 3))
-        return self.rng.standard_normal((steps, self.hips, 3)) * self.noise_std
+            return np.zeros((0, self.servos, 3))
+        return self.rng.standard_normal((steps, self.servos, 3)) * self.noise_std
 
     def advance(self, steps, progress=None):
         """Step up to ``steps`` more (to the end at most); returns the loop status."""
@@ -237,7 +253,7 @@ class ClosedLoop:
         diverged = status != RUNNING
         reason = {
             NOT_FINITE: "the state is no longer finite",
-            BEYOND_ANGLE: "|hip angle| > metrics.divergence_angle = "
+            BEYOND_ANGLE: "|servo angle| > metrics.divergence_angle = "
             f"{self.cfg.divergence_angle} rad",
         }
         message = (
@@ -248,8 +264,7 @@ class ClosedLoop:
         )
         return Rollout(
             trace=self.log[: self.row].copy(),
-            columns=self.columns,
-            units=self.units,
+            layout=self.trace_layout,
             diverged=diverged,
             message=message,
             steps=self.step,
@@ -259,6 +274,6 @@ class ClosedLoop:
         )
 
 
-def simulate(scenario, backend=None, progress=None):
+def simulate(scenario, backend=None, progress=None, the_domain=None):
     """Run a scenario to the end (or to divergence); returns its Rollout."""
-    return ClosedLoop(scenario, backend).run(progress)
+    return ClosedLoop(scenario, backend, the_domain=the_domain).run(progress)

@@ -34,8 +34,8 @@ def _bare_model(the_scenario):
     """The scenario's plant with every hydraulic actuator replaced by a plain motor."""
     domain = plant.domain(the_scenario)
     spec = domain.spec(the_scenario)
-    for hip in domain.model_parts(the_scenario).hips:
-        motor = spec.actuator(hip.actuator)
+    for servo in domain.parts(the_scenario).servos:
+        motor = spec.actuator(servo.actuator)
         motor.dyntype = mujoco.mjtDyn.mjDYN_NONE
         motor.actdim = 0
         motor.actlimited = mujoco.mjtLimited.mjLIMITED_FALSE

@@ -32,7 +32,6 @@ import numpy as np
 import scipy.optimize
 
 from exo.physics.actuator import hydraulic_callback
-from exo.physics.gait import KNEE
 from exo.sim import loop, plant, scenario, simulation
 from exo.sim.references import leg_reference
 from exo.tools import files
@@ -172,9 +171,9 @@ class Replay:
         self.timestep = base.timestep
         model = plant.plant_model(base)
         cfg = simulation.loop_config(base, model)
-        if cfg.layout.hips != 1:
+        if cfg.layout.servos != 1:
             raise LogError(f"exo identify needs a one-hip domain; {base.model} has "
-                           f"{cfg.layout.hips}")  # fmt: skip
+                           f"{cfg.layout.servos}")  # fmt: skip
         self.steps = int(math.floor(log.t[-1] / self.timestep + 1e-9)) + 1
         self.grid = np.arange(self.steps) * self.timestep
         held = np.searchsorted(log.t, self.grid, side="right") - 1
@@ -194,12 +193,10 @@ class Replay:
         controls = np.zeros((self.steps, actuators))
         if reference.periodic:
             for k, t in enumerate(self.grid):
-                _, pose = leg_reference(reference, 0, t)
-                for servo in range(layout.servos):
-                    offset = 0 if layout.index[loop.SERVO_JOINT, servo] == KNEE else 3
-                    lead = layout.value[loop.SERVO_LEAD, servo]
-                    target = pose[offset] + lead * pose[offset + 1]
-                    controls[k, layout.index[loop.SERVO_CTRL, servo]] = target
+                pose = leg_reference(reference, 0, layout.index[loop.SERVO_JOINT, 0], t)
+                for joint in range(layout.wearer_joints):
+                    target = loop.wearer_joint_target(pose, layout, joint)
+                    controls[k, layout.index[loop.JOINT_CTRL, joint]] = target
         return controls
 
     def simulate(self, points):

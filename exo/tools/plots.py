@@ -8,7 +8,6 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from exo.sim import metrics  # noqa: E402
 from exo.tools import files  # noqa: E402
 
 DPI = 110
@@ -28,36 +27,38 @@ def _save(figure, path):
 
 
 def plot_rollout(rollout, scenario, path, title=None):
-    """Hip angle with reference, estimate and late measurement; tracking error; load
-    pressure against the supply limits; valve current against its saturation. With several
-    hips, each hip's angle, error, pressure and current; with ground reactions in the trace
-    (the treadmill), a panel of the feet's vertical forces."""
+    """The servo's joint angle with reference, estimate and late measurement; tracking
+    error; load pressure against the supply limits; valve current against its saturation.
+    With several servos, each one's angle, error, pressure and current; then a panel per
+    kind of plotted gauge in the domain's trace layout (the treadmill's vertical ground
+    reactions)."""
     t = rollout.column("t")
     hydraulics = scenario.plant.hydraulics
-    suffixes = metrics.hip_suffixes(rollout)
-    forces = [name for name in rollout.columns if name.startswith("grf_") and "_x_" not in name]
-    figure, axes = plt.subplots(4 + bool(forces), 1, figsize=(8, 9 + 2 * bool(forces)), sharex=True)
+    servos = rollout.layout.servos
+    panels = rollout.layout.panels()
+    figure, axes = plt.subplots(4 + len(panels), 1, figsize=(8, 9 + 2 * len(panels)),
+                                sharex=True)  # fmt: skip
     angle, error, pressure, current = axes[:4]
     degrees = 180 / math.pi
-    single = len(suffixes) == 1
-    for k, suffix in enumerate(suffixes):
-        side = suffix.strip("_")
+    single = len(servos) == 1
+    for k, servo in enumerate(servos):
+        side = servo.side
         colour = f"C{k}"
-        angle.plot(t, rollout.column("theta_ref" + suffix) * degrees, "--", color="k" if single
+        angle.plot(t, rollout.column(servo.reference) * degrees, "--", color="k" if single
                    else colour, lw=1.2 if single else 0.9, alpha=1 if single else 0.6,
                    label="reference" if single else f"reference {side}")  # fmt: skip
-        angle.plot(t, rollout.column("theta" + suffix) * degrees, color=colour, lw=1.5,
-                   label="hip angle" if single else f"{side} hip")  # fmt: skip
+        angle.plot(t, rollout.column(servo.angle) * degrees, color=colour, lw=1.5,
+                   label=f"{servo.name} angle" if single else servo.label)  # fmt: skip
         if single:
-            angle.plot(t, rollout.column("theta_hat") * degrees, "C1", lw=1, label="estimate")
-            angle.plot(t, rollout.column("theta_measured") * degrees, "C2:", lw=1,
+            angle.plot(t, rollout.column(servo.estimate) * degrees, "C1", lw=1, label="estimate")
+            angle.plot(t, rollout.column(servo.measured) * degrees, "C2:", lw=1,
                        label="measured (late)")  # fmt: skip
         label = None if single else side
-        theta_error = rollout.column("theta" + suffix) - rollout.column("theta_ref" + suffix)
+        theta_error = rollout.column(servo.angle) - rollout.column(servo.reference)
         error.plot(t, theta_error * degrees, "C3" if single else colour, lw=1, label=label)
-        pressure.plot(t, rollout.column("pressure" + suffix) / 1e6, "C4" if single else colour,
+        pressure.plot(t, rollout.column(servo.pressure) / 1e6, "C4" if single else colour,
                       lw=1, label=label)  # fmt: skip
-        current.plot(t, rollout.column("valve_current" + suffix), "C5" if single else colour,
+        current.plot(t, rollout.column(servo.valve_current), "C5" if single else colour,
                      lw=1, label=label)  # fmt: skip
     angle.set_ylabel("angle (deg)")
     angle.legend(loc="upper right", fontsize=8, ncol=2)
@@ -72,12 +73,11 @@ def plot_rollout(rollout, scenario, path, title=None):
     if not single:
         for axis in (error, pressure, current):
             axis.legend(loc="upper right", fontsize=8, ncol=2)
-    if forces:
-        ground = axes[4]
-        for k, name in enumerate(forces):
-            ground.plot(t, rollout.column(name), f"C{k}", lw=1, label=name.split("_")[-1])
-        ground.set_ylabel("vertical ground\nreaction (N)")
-        ground.legend(loc="upper right", fontsize=8, ncol=2)
+    for axis, (panel, gauges) in zip(axes[4:], panels.items(), strict=True):
+        for k, gauge in enumerate(gauges):
+            axis.plot(t, rollout.column(gauge.column), f"C{k}", lw=1, label=gauge.label)
+        axis.set_ylabel(f"{panel.title} ({gauges[0].unit})")
+        axis.legend(loc="upper right", fontsize=8, ncol=2)
     axes[-1].set_xlabel("time (s)")
     _title(angle, title or scenario.description)
     for axis in axes:
@@ -85,25 +85,26 @@ def plot_rollout(rollout, scenario, path, title=None):
     _save(figure, path)
 
 
-def plot_overlay(labelled_rollouts, path, title, column="theta", error=False):
-    """Overlaid trajectories of one column (or of the tracking error) in degrees; of the
-    first hip where there are several (the left on the treadmill)."""
+def plot_overlay(labelled_rollouts, path, title, role="angle", error=False):
+    """Overlaid trajectories of one of a servo's columns (``role``, a
+    :class:`exo.sim.domains.trace.ServoTrace` field) or of the tracking error, in degrees;
+    of the first servo where there are several (the left hip on the treadmill)."""
     figure, axis = plt.subplots(figsize=(8, 4))
     degrees = 180 / math.pi
     reference_drawn = False
     for label, rollout in labelled_rollouts:
-        suffix = metrics.hip_suffixes(rollout)[0]
+        servo = rollout.layout.servos[0]
         t = rollout.column("t")
-        values = rollout.column(column + suffix)
+        values = rollout.column(getattr(servo, role))
         if error:
-            values = values - rollout.column("theta_ref" + suffix)
+            values = values - rollout.column(servo.reference)
         elif not reference_drawn:
-            axis.plot(t, rollout.column("theta_ref" + suffix) * degrees, "k--", lw=1.2,
+            axis.plot(t, rollout.column(servo.reference) * degrees, "k--", lw=1.2,
                       label="reference")  # fmt: skip
             reference_drawn = True
         axis.plot(t, values * degrees, lw=1, label=label)
     axis.set_xlabel("time (s)")
-    axis.set_ylabel(("tracking error" if error else "hip angle") + " (deg)")
+    axis.set_ylabel(("tracking error" if error else f"{servo.name} angle") + " (deg)")
     _title(axis, title)
     axis.grid(alpha=0.3)
     axis.legend(fontsize=8, loc="upper right")

@@ -16,7 +16,7 @@ import sys
 
 import numpy as np
 
-from exo.sim import metrics, scenario
+from exo.sim import metrics, plant, scenario
 from exo.tools import files
 
 PACKAGES = ("hydraulic-exo", "mujoco", "numpy", "numba", "dm-control", "pydantic")
@@ -57,14 +57,24 @@ def write(directory, the_scenario, rollout):
 
 
 def trace_metadata(rollout):
-    """The CSV on the Web (CSVW) description of trace.csv: column names and units."""
+    """The CSV on the Web (CSVW) description of trace.csv: each column's name, meaning
+    and unit, from the domain's trace layout."""
+    layout = rollout.layout
     return {
         "@context": ["http://www.w3.org/ns/csvw", {"unit": "http://schema.org/unitText"}],
         "url": "trace.csv",
         "tableSchema": {
             "columns": [
-                {"name": name, "titles": name, "datatype": "double", "unit": unit}
-                for name, unit in zip(rollout.columns, rollout.units, strict=True)
+                {
+                    "name": name,
+                    "titles": name,
+                    "dc:description": label,
+                    "datatype": "double",
+                    "unit": unit,
+                }  # fmt: skip
+                for name, unit, label in zip(
+                    layout.columns, layout.units, layout.labels, strict=True
+                )  # fmt: skip
             ]
         },
     }
@@ -72,16 +82,19 @@ def trace_metadata(rollout):
 
 def read(directory):
     """(scenario, trace rows, column names) of a saved run folder; a folder whose trace is
-    missing, empty, cut short or not numbers is refused with one line."""
+    missing, empty, cut short, not numbers or without its servos' angles and references
+    (what a video poses) is refused with one line."""
     directory = pathlib.Path(directory)
     path = directory / "trace.csv"
     if not path.is_file():
         raise scenario.ScenarioError(f"'{directory}' is not a run folder (no trace.csv)")
     the_scenario = scenario.load(str(directory / "scenario.toml"))
     columns, trace = read_csv(path)
-    if "t" not in columns or not any(name.startswith("theta_ref") for name in columns):
-        missing = "t" if "t" not in columns else "theta_ref"
-        raise scenario.ScenarioError(f"trace '{path}' has no column '{missing}'")
+    layout = plant.domain(the_scenario).trace(the_scenario)
+    needed = ["t", *(name for servo in layout.servos for name in (servo.angle, servo.reference))]
+    missing = [name for name in needed if name not in columns]
+    if missing:
+        raise scenario.ScenarioError(f"trace '{path}' has no column '{missing[0]}'")
     return the_scenario, trace, columns
 
 

@@ -14,7 +14,7 @@ import json
 import pathlib
 import sys
 
-from exo.sim import batch, scenario, simulation
+from exo.sim import batch, plant, scenario, simulation
 from exo.tools import files, plots, runs
 
 SCORES = (
@@ -110,9 +110,10 @@ def _previous(out, config, combos):
         scores = json.loads((folder / "metrics.json").read_text())
         rollout = None
         if (folder / "trace.csv").is_file():
-            columns, trace = runs.read_csv(folder / "trace.csv")
+            _, trace = runs.read_csv(folder / "trace.csv")
+            layout = plant.domain(the_scenario).trace(the_scenario)
             rollout = simulation.Rollout(
-                trace, columns, (), scores["diverged"], scores["message"], 0, 0.0, "saved"
+                trace, layout, scores["diverged"], scores["message"], 0, 0.0, "saved"
             )
         done[index] = batch.RunResult(index, the_scenario, scores, rollout, None)
     return done

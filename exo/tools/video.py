@@ -3,7 +3,8 @@
 Rendering is decoupled from the physics: a frame is drawn at every t = k/fps from the
 trace, interpolated, so frame times follow simulation time exactly and only the frames
 needed are rendered. A translucent ghost posed at the reference (the joints the domain's
-``POSED_JOINTS`` names) is drawn over the real model, so the tracking error shows at a
+trace layout poses: :meth:`exo.sim.domains.trace.TraceLayout.posed_joints`) is drawn over
+the real model, so the tracking error shows at a
 glance; an optional text overlay gives time, delay, error and pressure. The MP4's index is
 written at the front (``+faststart``), so players and browsers can stream it.
 
@@ -97,33 +98,26 @@ class _Poser:
         return self.data
 
 
-def _overlay_lines(scenario, trace, columns):
-    """Functions of a trace row giving the overlay's lines after the time: each hip's error
-    and load pressure, and the feet's vertical ground reactions where the trace has them."""
+def _overlay_lines(layout, trace, columns):
+    """Functions of a trace row giving the overlay's lines after the time: each servo's
+    error and load pressure, and a line per panel of gauges in the trace layout (the feet's
+    vertical ground reactions)."""
 
     def column(name):
         return trace[:, columns.index(name)]
 
-    suffixes = [name[len("theta_ref") :] for name in columns if name.startswith("theta_ref")]
     lines = []
-    for suffix in suffixes:
-        error = np.degrees(column("theta" + suffix) - column("theta_ref" + suffix))
-        pressure = column("pressure" + suffix) / 1e6
-        side = f"{suffix.strip('_')} " if suffix else ""
+    for servo in layout.servos:
+        error = np.degrees(column(servo.angle) - column(servo.reference))
+        pressure = column(servo.pressure) / 1e6
+        side = f"{servo.side} " if servo.side else ""
         lines.append(lambda row, e=error, p=pressure, s=side: (
             f"{s}error {e[row]:+6.2f} deg    P_L {p[row]:5.2f} MPa"))  # fmt: skip
-    forces = [name for name in columns if name.startswith("grf_") and "_x_" not in name]
-    if forces:
-        values = [column(name) for name in forces]
-        sides = [name.split("_")[-1] for name in forces]
-        lines.append(
-            lambda row: (
-                "GRF "
-                + "  ".join(
-                    f"{side} {value[row]:4.0f} N" for side, value in zip(sides, values, strict=True)
-                )
-            )
-        )
+    for panel, gauges in layout.panels().items():
+        values = [(gauge.label, gauge.unit, column(gauge.column)) for gauge in gauges]
+        lines.append(lambda row, a=panel.abbreviation, v=values: (
+            f"{a} " + "  ".join(f"{label} {value[row]:4.0f} {unit}" for label, unit, value in v)
+        ))  # fmt: skip
     return lines
 
 
@@ -135,9 +129,10 @@ def render_frames(scenario, trace, columns, width, height, fps, camera="side", o
     duration = float(trace[-1, columns.index("t")]) + 1.0 / scenario.log_rate
     times = frame_times(min(duration, scenario.duration), fps)
     domain = plant.domain(scenario)
-    posed_joints = domain.POSED_JOINTS
+    layout = domain.trace(scenario)
+    posed_joints = layout.posed_joints()
     real_poses, ghost_poses = poses(trace, columns, times, posed_joints)
-    offsets = getattr(domain, "pose_offsets", lambda model: {})(model)
+    offsets = domain.pose_offsets(model)
     real = _Poser(model, posed_joints, offsets, domain.animate)
     ghost = _Poser(model, posed_joints, offsets, domain.animate)
     unposed = [model.joint(joint).bodyid[0] for joint, (actual, reference)
@@ -147,7 +142,7 @@ def render_frames(scenario, trace, columns, width, height, fps, camera="side", o
     option = mujoco.MjvOption()
     perturb = mujoco.MjvPerturb()
     t_column = trace[:, columns.index("t")]
-    text = _overlay_lines(scenario, trace, columns)
+    text = _overlay_lines(layout, trace, columns)
     try:
         renderer = mujoco.Renderer(model, height=height, width=width)
     except Exception as failure:  # noqa: BLE001 - any GL failure

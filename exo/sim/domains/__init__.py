@@ -1,16 +1,15 @@
-"""The simulated worlds, one module each in the style of the dm_control suite.
+"""The simulated worlds, one :class:`exo.sim.domains.base.Domain` each, in the style of the
+dm_control suite.
 
-A domain module builds its plant's MjSpec from its MJCF under ``models/`` (``spec``),
-names the parts the loop drives and logs (``model_parts``), gives each leg's reference
-(``reference``), places the plant at rest (``place``), the controller's load model of each
-hip (``nominal_loads``) and the wearer's torque gain (``wearer_gain``), says which trace
-columns pose which joints in a video (``POSED_JOINTS``) and moves what else a video shows
-moving (``animate``). Optionally: the scenario sections its plant reads beyond the
-physical ones (``PLANT_READS``, for the plant's cache key), metrics of its own
-(``scores``) and the offsets of logged values that pose joints (``pose_offsets``).
-``DOMAINS`` is the one place the domains are listed; a scenario's ``model`` key names one.
+A domain builds its plant's MjSpec from its MJCF under ``models/``, names the parts the loop
+drives and logs and so its trace layout (:mod:`exo.sim.domains.trace`), gives each leg's
+reference, places the plant at rest, and gives the controller's load model of each driven
+joint and the wearer's torque gain; optionally its own metrics, what else a video shows
+moving and the offsets of logged values that pose joints (:mod:`exo.sim.domains.base` has
+the defaults). ``DOMAINS`` is the one place the domains are listed; a scenario's ``model``
+key names one.
 """
 
 from exo.sim.domains import bench, hip_exo, treadmill
 
-DOMAINS = {domain.NAME: domain for domain in (bench, hip_exo, treadmill)}
+DOMAINS = {domain.name: domain for domain in (bench.DOMAIN, hip_exo.DOMAIN, treadmill.DOMAIN)}

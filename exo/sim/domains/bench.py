@@ -6,31 +6,20 @@ and no load torque, as in the source paper's Simulink bench.
 """
 
 from exo.core.load import EMPTY_LEG, NONE, LoadModel
-from exo.sim import references
 from exo.sim.domains import parts
+from exo.sim.domains.base import Domain
 
 NAME = "paper-bench"
 DESCRIPTION = "the source paper's bench: a fixed inertia J, no gravity"
 MODEL = "paper_bench.xml"
-PARTS = parts.Parts(hips=(parts.Hip("hip", "hip", "hip_angle", "hip_velocity", "hip_torque"),))
-POSED_JOINTS = {"hip": ("theta", "theta_ref")}
-
-
-def model_parts(scenario):
-    """The Parts the loop drives: the servo alone."""
-    return PARTS
-
-
-def wearer_gain(scenario):
-    """No wearer on the bench."""
-    return 0.0
+PARTS = parts.Parts(servos=(parts.Servo("hip", "hip", "hip_angle", "hip_velocity", "hip_torque"),))
 
 
 def spec(scenario):
     """MjSpec of the bench: rotor inertia J, hydraulics, delayed sensors."""
     result = parts.load_spec(MODEL, scenario.timestep)
     result.body("rotor").inertia = [scenario.plant.inertia] * 3
-    parts.configure_hips(result, PARTS, scenario.plant.hydraulics)
+    parts.configure_servos(result, PARTS, scenario.plant.hydraulics)
     parts.delay_sensors(result, PARTS, scenario.sensor)
     return result
 
@@ -40,14 +29,20 @@ def nominal_loads(scenario):
     return (LoadModel(kind=NONE, leg=EMPTY_LEG, inertia=scenario.controller.nominal.inertia),)
 
 
-def reference(scenario):
-    """The scenario's reference, for the one leg."""
-    return references.reference(scenario.reference)
+class PaperBench(Domain):
+    """The rotary servo on a fixed inertia J, without gravity, and no wearer."""
+
+    name = NAME
+    description = DESCRIPTION
+
+    def parts(self, scenario):
+        return PARTS
+
+    def spec(self, scenario):
+        return spec(scenario)
+
+    def nominal_loads(self, scenario):
+        return nominal_loads(scenario)
 
 
-def place(model, data):
-    """Nothing to place: the leg hangs where its joints put it."""
-
-
-def animate(model, data, t):
-    """Nothing moves in the video but the joints."""
+DOMAIN = PaperBench()

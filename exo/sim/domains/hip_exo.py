@@ -7,38 +7,32 @@ wearer's own hip torque. The controller's load model is the nominal leg, read fr
 same MJCF scaled to what the controller believes.
 """
 
-from exo.core.load import LEG, NONE, LoadModel, hip_load
 from exo.physics import gait, leg
-from exo.sim import references
 from exo.sim.domains import parts
+from exo.sim.domains.base import Domain
 
 NAME = "hip-exo"
 DESCRIPTION = "one leg in the exoskeleton, hanging from a test stand"
 MODEL = "hip_exo/scene.xml"
-HIP = parts.Hip("hip", "hip", "hip_angle", "hip_velocity", "hip_torque")
-SERVOS = (
-    parts.Servo("knee", "knee", gait.KNEE, "knee"),
-    parts.Servo("ankle", "ankle", gait.ANKLE, "ankle"),
+HIP = parts.Servo("hip", "hip", "hip_angle", "hip_velocity", "hip_torque")
+WEARER_JOINTS = (
+    parts.WearerJoint("knee", "knee", gait.KNEE, "knee"),
+    parts.WearerJoint("ankle", "ankle", gait.ANKLE, "ankle"),
 )
-POSED_JOINTS = {"hip": ("theta", "theta_ref"), "knee": ("knee", "knee_ref"),
-                "ankle": ("ankle", "ankle_ref")}  # fmt: skip
 
 
 def model_parts(scenario):
-    """The Parts the loop drives: the hip, the knee and ankle servos, the wearer's torque."""
-    wearers = (parts.Wearer("wearer_hip", 0),) if scenario.wearer.hip_torque_fraction > 0 else ()
-    return parts.Parts(hips=(HIP,), servos=SERVOS, wearers=wearers)
-
-
-def wearer_gain(scenario):
-    """The wearer's hip torque per normative moment, N m per N m/kg."""
-    return scenario.wearer.hip_torque_fraction * scenario.subject.mass
+    """The Parts the loop drives: the hip's servo, the knee and ankle, the wearer's torque."""
+    wearers = ()
+    if scenario.wearer.hip_torque_fraction > 0:
+        wearers = (parts.WearerTorque("wearer_hip", 0),)
+    return parts.Parts(servos=(HIP,), wearer_joints=WEARER_JOINTS, wearers=wearers)
 
 
 def _leg_spec(scenario, leg_mass_scale, exo, hydraulics):
     spec = parts.load_spec(MODEL, scenario.timestep)
     leg.scale(spec, scenario.subject, leg_mass_scale, exo, scenario.wearer)
-    parts.configure_hips(spec, model_parts(scenario), hydraulics)
+    parts.configure_servos(spec, model_parts(scenario), hydraulics)
     height = leg.hip_height(scenario.subject) + leg.FOOT_CLEARANCE
     spec.body("pelvis").pos = [0.0, 0.0, height]
     post = spec.geom("stand_post")
@@ -56,28 +50,28 @@ def spec(scenario):
     return result
 
 
-def nominal_loads(scenario):
-    """The controller's load model of each hip: the nominal leg, or (``load_model =
-    "none"``) the paper's fixed inertia, the nominal leg's standing, and no load."""
+def nominal_model(scenario):
+    """The compiled leg the controller believes: the nominal leg on the test stand."""
     nominal = scenario.controller.nominal
-    model = _leg_spec(
+    return _leg_spec(
         scenario, nominal.leg_mass_scale, nominal.exo, scenario.nominal_hydraulics()
     ).compile()
-    nominal_leg = leg.leg_model(model)
-    if scenario.controller.load_model == "leg":
-        return (LoadModel(kind=LEG, leg=nominal_leg, inertia=0.0),)
-    standing = hip_load(LoadModel(LEG, nominal_leg, 0.0), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    return (LoadModel(kind=NONE, leg=nominal_leg, inertia=standing[0]),)
 
 
-def reference(scenario):
-    """The scenario's reference, for the one leg."""
-    return references.reference(scenario.reference)
+class HipExo(Domain):
+    """One leg on a test stand, its hip the hydraulic servo, the knee and ankle the wearer's."""
+
+    name = NAME
+    description = DESCRIPTION
+
+    def parts(self, scenario):
+        return model_parts(scenario)
+
+    def spec(self, scenario):
+        return spec(scenario)
+
+    def nominal_model(self, scenario):
+        return nominal_model(scenario)
 
 
-def place(model, data):
-    """Nothing to place: the leg hangs where its joints put it."""
-
-
-def animate(model, data, t):
-    """Nothing moves in the video but the joints."""
+DOMAIN = HipExo()

@@ -1,8 +1,8 @@
-"""What every domain is built from: its MJCF, hip servos, delayed sensors and wearer parts.
+"""What every domain is built from: its MJCF, hydraulic servos, delayed sensors and wearer parts.
 
 A domain names its parts (:class:`Parts`); from them and a compiled model come the loop's
-:class:`exo.sim.loop.Layout` (addresses) and the trace's column names and units, so no code
-outside a domain asks which domain it is.
+:class:`exo.sim.loop.Layout` (addresses), and from them alone the trace's layout
+(:mod:`exo.sim.domains.trace`), so no code outside a domain asks which domain it is.
 """
 
 import importlib.resources
@@ -12,14 +12,15 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
+from exo.core.load import HIP
 from exo.physics import actuator
 from exo.sim import loop
 
 INTERPOLATION = {"zoh": 0, "linear": 1, "cubic": 2}
 
 
-class Hip(NamedTuple):
-    """A hip with its hydraulic servo and the three sensors its controller reads."""
+class Servo(NamedTuple):
+    """A joint driven by a hydraulic servo, with the three sensors its controller reads."""
 
     actuator: str
     joint: str
@@ -27,24 +28,34 @@ class Hip(NamedTuple):
     velocity_sensor: str  # jointvel, delayed
     torque_sensor: str  # actuatorfrc of the servo (a pressure transducer), delayed
     suffix: str = ""  # of its trace columns, e.g. "_left"
+    driven: int = HIP  # which joint of its leg it drives: exo.core.load.HIP, KNEE or ANKLE
+    leg: str = ""  # the prefix of its leg's MJCF names, e.g. "left_"
+    columns: tuple = loop.SERVO_COLUMNS  # its trace columns' names, before the suffix
 
 
-class Servo(NamedTuple):
+class WearerJoint(NamedTuple):
     """A wearer's joint that follows the periodic reference through a position servo."""
 
     actuator: str
     joint: str
-    gait_joint: int  # exo.physics.gait.KNEE or ANKLE
+    gait_joint: int  # exo.core.load.HIP, KNEE or ANKLE
     column: str  # its trace column; the reference's is column + "_ref" (each + suffix)
-    hip: int = 0  # index into Parts.hips: the leg it is on
+    leg: int = 0  # the leg it is on: the index of that leg's hydraulic servo in Parts.servos
     suffix: str = ""
 
 
-class Wearer(NamedTuple):
-    """The wearer's own hip torque: a motor on a hip."""
+class WearerTorque(NamedTuple):
+    """The wearer's own hip torque (the normative moment): a motor on a servo's joint."""
 
     actuator: str
-    hip: int  # index into Parts.hips
+    servo: int  # index into Parts.servos
+
+
+class Panel(NamedTuple):
+    """A plot panel (and a video overlay line) of gauges of one quantity."""
+
+    title: str  # the plot's axis label, before the unit
+    abbreviation: str  # in the video's overlay
 
 
 class Gauge(NamedTuple):
@@ -54,13 +65,16 @@ class Gauge(NamedTuple):
     column: str
     unit: str
     component: int = 0
+    label: str = ""  # in a plot's legend and the overlay, e.g. "left"
+    panel: Panel | None = None  # where it is plotted; None: not plotted
+    joint: str = ""  # the joint whose value it is, posed in a video; "": none
 
 
 class Parts(NamedTuple):
     """The parts of a domain's model the loop drives and logs."""
 
-    hips: tuple
-    servos: tuple = ()
+    servos: tuple
+    wearer_joints: tuple = ()
     wearers: tuple = ()
     gauges: tuple = ()
 
@@ -88,10 +102,10 @@ def history_samples(delay, timestep):
 
 
 def delay_sensors(spec, parts, sensor):
-    """Give every hip's sensors the transport delay (SensorSettings) as native MuJoCo
+    """Give every servo's sensors the transport delay (SensorSettings) as native MuJoCo
     delays, the ring buffer sized from it."""
-    for hip in parts.hips:
-        for name in (hip.angle_sensor, hip.velocity_sensor, hip.torque_sensor):
+    for servo in parts.servos:
+        for name in (servo.angle_sensor, servo.velocity_sensor, servo.torque_sensor):
             delayed = spec.sensor(name)
             delayed.nsample = history_samples(sensor.delay, spec.option.timestep)
             delayed.delay = float(sensor.delay)
@@ -101,30 +115,30 @@ def delay_sensors(spec, parts, sensor):
 FRICTION_TIME_CONSTANT = 5  # timesteps: the seal friction constraint's solref time constant
 
 
-def configure_hips(spec, parts, hydraulics):
-    """Every hip's hydraulic actuator, and the piston's viscous and seal (Coulomb) friction
+def configure_servos(spec, parts, hydraulics):
+    """Every servo's hydraulic actuator, and the piston's viscous and seal (Coulomb) friction
     on its joint, as MuJoCo's joint damping and frictionloss. The friction constraint is
     made stiff (a time constant of a few steps instead of MuJoCo's 0.02 s), so that sliding
-    at hip speeds of a few tenths of a rad/s already meets the full Coulomb force, and the
+    at joint speeds of a few tenths of a rad/s already meets the full Coulomb force, and the
     rotor sticks to within micro-radians below it."""
     if spec.option.integrator == mujoco.mjtIntegrator.mjINT_RK4:
         raise ValueError("the hydraulic servo's update assumes an Euler or implicit integrator")
-    for hip in parts.hips:
-        actuator.configure(spec, spec.actuator(hip.actuator), hydraulics)
-        joint = spec.joint(hip.joint)
+    for servo in parts.servos:
+        actuator.configure(spec, spec.actuator(servo.actuator), hydraulics)
+        joint = spec.joint(servo.joint)
         joint.damping[0] = hydraulics.damping
         joint.frictionloss = hydraulics.coulomb_friction * hydraulics.radius
         joint.solref_friction = [FRICTION_TIME_CONSTANT * spec.option.timestep, 1.0]
 
 
-def two_chamber(model, hip):
-    """Whether the servo of a Hip in a compiled model is the two-chamber one."""
-    servo = model.actuator(hip.actuator)
-    return model.actuator_user[servo.id, actuator.MODEL] == actuator.TWO_CHAMBER
+def two_chamber(model, servo):
+    """Whether a Servo in a compiled model is the two-chamber one."""
+    valve = model.actuator(servo.actuator)
+    return model.actuator_user[valve.id, actuator.MODEL] == actuator.TWO_CHAMBER
 
 
-def servo_lead(model, servo):
-    """How far (s) a position servo's target leads its reference: kv/kp, the velocity
+def joint_lead(model, servo):
+    """How far (s) a wearer joint's target leads its reference: kv/kp, the velocity
     feedforward that cancels the servo's damping, plus half a timestep, so that the target
     held over a step is the reference at the step's midpoint (second order in dt)."""
     return -servo.biasprm[2] / servo.gainprm[0] + 0.5 * model.opt.timestep
@@ -132,10 +146,10 @@ def servo_lead(model, servo):
 
 def layout(model, parts, wearer_gain):
     """The loop's Layout of a compiled model; ``wearer_gain`` in N m per N m/kg."""
-    hips = parts.hips
-    valves = [model.actuator(hip.actuator) for hip in hips]
-    servos = [model.actuator(servo.actuator) for servo in parts.servos]
-    chambered = [h for h, hip in enumerate(hips) if two_chamber(model, hip)]
+    servos = parts.servos
+    valves = [model.actuator(servo.actuator) for servo in servos]
+    joints = [model.actuator(joint.actuator) for joint in parts.wearer_joints]
+    chambered = [s for s, servo in enumerate(servos) if two_chamber(model, servo)]
 
     def sensors(names):
         return [model.sensor(name).adr[0] for name in names]
@@ -143,25 +157,26 @@ def layout(model, parts, wearer_gain):
     rows = {
         loop.VALVE: [valve.id for valve in valves],
         loop.PRESSURE_ACT: [valve.actadr[0] + valve.actnum[0] - 1 for valve in valves],
-        loop.ANGLE_SENSOR: sensors(hip.angle_sensor for hip in hips),
-        loop.VELOCITY_SENSOR: sensors(hip.velocity_sensor for hip in hips),
-        loop.TORQUE_SENSOR: sensors(hip.torque_sensor for hip in hips),
-        loop.HIP_QPOS: [model.joint(hip.joint).qposadr[0] for hip in hips],
-        loop.HIP_QVEL: [model.joint(hip.joint).dofadr[0] for hip in hips],
-        loop.SERVO_CTRL: [servo.id for servo in servos],
-        loop.SERVO_JOINT: [servo.gait_joint for servo in parts.servos],
-        loop.SERVO_HIP: [servo.hip for servo in parts.servos],
-        loop.SERVO_QPOS: [model.joint(servo.joint).qposadr[0] for servo in parts.servos],
+        loop.ANGLE_SENSOR: sensors(servo.angle_sensor for servo in servos),
+        loop.VELOCITY_SENSOR: sensors(servo.velocity_sensor for servo in servos),
+        loop.TORQUE_SENSOR: sensors(servo.torque_sensor for servo in servos),
+        loop.SERVO_QPOS: [model.joint(servo.joint).qposadr[0] for servo in servos],
+        loop.SERVO_QVEL: [model.joint(servo.joint).dofadr[0] for servo in servos],
+        loop.SERVO_JOINT: [servo.driven for servo in servos],
+        loop.JOINT_CTRL: [joint.id for joint in joints],
+        loop.JOINT_GAIT: [joint.gait_joint for joint in parts.wearer_joints],
+        loop.JOINT_LEG: [joint.leg for joint in parts.wearer_joints],
+        loop.JOINT_QPOS: [model.joint(joint.joint).qposadr[0] for joint in parts.wearer_joints],
         loop.WEARER_CTRL: [model.actuator(wearer.actuator).id for wearer in parts.wearers],
-        loop.WEARER_HIP: [wearer.hip for wearer in parts.wearers],
+        loop.WEARER_SERVO: [wearer.servo for wearer in parts.wearers],
         loop.GAUGE_SENSOR: [model.sensor(g.sensor).adr[0] + g.component for g in parts.gauges],
-        loop.CHAMBER_ACT: [valves[h].actadr[0] + valves[h].actnum[0] - 2 for h in chambered],
-        loop.CHAMBER_HIP: chambered,
+        loop.CHAMBER_ACT: [valves[s].actadr[0] + valves[s].actnum[0] - 2 for s in chambered],
+        loop.CHAMBER_SERVO: chambered,
     }
     values = {
         loop.VALVE_LIMIT: [valve.ctrlrange[1] for valve in valves],
         loop.DISPLACEMENT: [valve.gainprm[0] for valve in valves],
-        loop.SERVO_LEAD: [servo_lead(model, servo) for servo in servos],
+        loop.JOINT_LEAD: [joint_lead(model, joint) for joint in joints],
     }
     width = max(1, *(len(entries) for entries in rows.values()))
     index = np.zeros((len(rows), width), dtype=np.int64)
@@ -170,12 +185,12 @@ def layout(model, parts, wearer_gain):
     value = np.zeros((len(values), width))
     for row, entries in values.items():
         value[row, : len(entries)] = entries
-    columns = 1 + len(hips) * loop.HIP_WIDTH + len(servos) * loop.SERVO_COLUMNS
+    columns = 1 + len(servos) * loop.SERVO_WIDTH + len(joints) * loop.WEARER_JOINT_COLUMNS
     return loop.Layout(
         index=index,
         value=value,
-        hips=len(hips),
         servos=len(servos),
+        wearer_joints=len(joints),
         wearers=len(parts.wearers),
         gauges=len(parts.gauges),
         chambers=len(chambered),
@@ -183,22 +198,3 @@ def layout(model, parts, wearer_gain):
         chamber_eta=float(model.actuator_user[valves[0].id, actuator.ETA]),
         columns=columns + len(parts.gauges) + 2 * len(chambered),
     )
-
-
-def columns(parts, two_chamber_servos=False):
-    """(names, units) of the trace's columns; ``two_chamber_servos``: every hip's servo is
-    the two-chamber one, whose chamber pressures are logged."""
-    names, units = ["t"], ["s"]
-    for hip in parts.hips:
-        names += [name + hip.suffix for name in loop.HIP_COLUMNS]
-        units += loop.HIP_UNITS
-    for servo in parts.servos:
-        names += [servo.column + servo.suffix, servo.column + "_ref" + servo.suffix]
-        units += ["rad", "rad"]
-    names += [gauge.column for gauge in parts.gauges]
-    units += [gauge.unit for gauge in parts.gauges]
-    if two_chamber_servos:
-        for hip in parts.hips:
-            names += ["pressure_1" + hip.suffix, "pressure_2" + hip.suffix]
-            units += ["Pa", "Pa"]
-    return tuple(names), tuple(units)

@@ -25,10 +25,11 @@ import math
 import mujoco
 import numpy as np
 
-from exo.core.load import LEG, NONE, LoadModel, hip_load
+from exo.core.load import HIP
 from exo.physics import anthropometry, gait, leg
 from exo.sim import references
 from exo.sim.domains import parts
+from exo.sim.domains.base import Domain
 
 NAME = "treadmill"
 DESCRIPTION = "two legs in the exoskeleton walking on a treadmill in a gait trainer"
@@ -36,26 +37,24 @@ MODEL = "treadmill/scene.xml"
 PLANT_READS = ("reference",)  # the belt's speed is matched to the gait's
 SIDES = (("left_", "_left"), ("right_", "_right"))
 HIPS = tuple(
-    parts.Hip(f"{p}hip", f"{p}hip", f"{p}hip_angle", f"{p}hip_velocity", f"{p}hip_torque", s)
+    parts.Servo(
+        f"{p}hip", f"{p}hip", f"{p}hip_angle", f"{p}hip_velocity", f"{p}hip_torque", s, HIP, p
+    )  # fmt: skip
     for p, s in SIDES
 )
-SERVOS = tuple(
-    parts.Servo(f"{p}{joint}", f"{p}{joint}", gait_joint, joint, hip, s)
-    for hip, (p, s) in enumerate(SIDES)
+WEARER_JOINTS = tuple(
+    parts.WearerJoint(f"{p}{joint}", f"{p}{joint}", gait_joint, joint, leg, s)
+    for leg, (p, s) in enumerate(SIDES)
     for joint, gait_joint in (("knee", gait.KNEE), ("ankle", gait.ANKLE))
 )
+VERTICAL_GRF = parts.Panel("vertical ground\nreaction", "GRF")
 GAUGES = (
-    parts.Gauge("left_grf", "grf_left", "N", 2),
-    parts.Gauge("right_grf", "grf_right", "N", 2),
-    parts.Gauge("left_grf", "grf_x_left", "N", 0),
-    parts.Gauge("right_grf", "grf_x_right", "N", 0),
-    parts.Gauge("pelvis_height", "pelvis_height", "m", 2),
+    parts.Gauge("left_grf", "grf_left", "N", 2, "left", VERTICAL_GRF),
+    parts.Gauge("right_grf", "grf_right", "N", 2, "right", VERTICAL_GRF),
+    parts.Gauge("left_grf", "grf_x_left", "N", 0, "left"),
+    parts.Gauge("right_grf", "grf_x_right", "N", 0, "right"),
+    parts.Gauge("pelvis_height", "pelvis_height", "m", 2, joint="pelvis"),
 )
-POSED_JOINTS = {
-    **{f"{p}{joint}": (f"{column}{s}", f"{column}_ref{s}") for p, s in SIDES
-       for joint, column in (("hip", "theta"), ("knee", "knee"), ("ankle", "ankle"))},
-    "pelvis": ("pelvis_height", "pelvis_height"),
-}  # fmt: skip
 REFERENCE_HEIGHT = 1.75  # m, the subject the MJCF is drawn for
 HIP_HALF_WIDTH = 0.09  # m for the reference subject
 SOLE_RADIUS = 0.02  # m, the heel and toe capsules
@@ -74,16 +73,11 @@ LIFT_STEP = 1e-4  # rad, for the sole's height per knee and ankle angle
 
 
 def model_parts(scenario):
-    """Both hips, both legs' knee and ankle servos, the wearer's torques, the gauges."""
+    """Both hips' servos, both legs' knees and ankles, the wearer's torques, the gauges."""
     wearers = ()
     if scenario.wearer.hip_torque_fraction > 0:
-        wearers = tuple(parts.Wearer(f"{p}wearer_hip", hip) for hip, (p, _) in enumerate(SIDES))
-    return parts.Parts(hips=HIPS, servos=SERVOS, wearers=wearers, gauges=GAUGES)
-
-
-def wearer_gain(scenario):
-    """The wearer's hip torque per normative moment, N m per N m/kg."""
-    return scenario.wearer.hip_torque_fraction * scenario.subject.mass
+        wearers = tuple(parts.WearerTorque(f"{p}wearer_hip", s) for s, (p, _) in enumerate(SIDES))
+    return parts.Parts(servos=HIPS, wearer_joints=WEARER_JOINTS, wearers=wearers, gauges=GAUGES)
 
 
 def body_weight(subject):
@@ -124,7 +118,7 @@ def spec(scenario):
     hydraulics and delayed sensors."""
     result = _walker_spec(scenario, scenario.plant.leg_mass_scale, scenario.plant.exo)
     the_parts = model_parts(scenario)
-    parts.configure_hips(result, the_parts, scenario.plant.hydraulics)
+    parts.configure_servos(result, the_parts, scenario.plant.hydraulics)
     parts.delay_sensors(result, the_parts, scenario.sensor)
     settings = scenario.treadmill
     support = scenario.wearer.body_weight_support * body_weight(scenario.subject)
@@ -134,21 +128,11 @@ def spec(scenario):
     return result
 
 
-def nominal_loads(scenario):
-    """Each hip's load model: its nominal leg, or (``load_model = "none"``) the paper's
-    fixed inertia, the nominal leg's standing, and no load. The legs' ground reaction in
-    stance is not in it."""
+def nominal_model(scenario):
+    """The compiled walker the controller believes; each hip's load model is its leg's,
+    without the legs' ground reaction in stance."""
     nominal = scenario.controller.nominal
-    model = _walker_spec(scenario, nominal.leg_mass_scale, nominal.exo).compile()
-    loads = []
-    for prefix, _ in SIDES:
-        nominal_leg = leg.leg_model(model, prefix)
-        if scenario.controller.load_model == "leg":
-            loads.append(LoadModel(kind=LEG, leg=nominal_leg, inertia=0.0))
-        else:
-            standing = hip_load(LoadModel(LEG, nominal_leg, 0.0), 0, 0, 0, 0, 0, 0, 0, 0)
-            loads.append(LoadModel(kind=NONE, leg=nominal_leg, inertia=standing[0]))
-    return tuple(loads)
+    return _walker_spec(scenario, nominal.leg_mass_scale, nominal.exo).compile()
 
 
 _CORRECTIONS = {}  # (height, table, pelvic tilt, amplitude scale) -> _correction(...)
@@ -228,10 +212,8 @@ def _correction(scenario):
     phases = np.arange(PHASES) / PHASES
     normative = np.zeros((PHASES, 3))  # hip, knee, ankle, rad
     for i, phase in enumerate(phases):
-        (hip, *_), (knee, _, _, ankle, _, _) = references.leg_reference(
-            periodic, 0, past_ramp + phase
-        )
-        normative[i] = hip, knee, ankle
+        hip, knee, ankle = references.leg_reference(periodic, 0, HIP, past_ramp + phase)
+        normative[i] = hip[0], knee[0], ankle[0]
     foot = _Foot(scenario)
     window = (phases >= STANCE_WINDOW[0]) & (phases <= STANCE_WINDOW[1])
     swing = (phases >= SWING_WINDOW[0]) & (phases <= SWING_WINDOW[1])
@@ -349,3 +331,38 @@ def scores(rollout, scenario, scored):
 def pose_offsets(model):
     """The pelvis guide's value per logged pelvis height: the height it has at 0, m."""
     return {"pelvis": float(model.body("pelvis").pos[2])}
+
+
+class Treadmill(Domain):
+    """Two legs walking on a treadmill in a gait trainer, each hip a hydraulic servo."""
+
+    name = NAME
+    description = DESCRIPTION
+    plant_reads = PLANT_READS
+
+    def parts(self, scenario):
+        return model_parts(scenario)
+
+    def spec(self, scenario):
+        return spec(scenario)
+
+    def nominal_model(self, scenario):
+        return nominal_model(scenario)
+
+    def reference(self, scenario):
+        return reference(scenario)
+
+    def place(self, model, data):
+        place(model, data)
+
+    def animate(self, model, data, t):
+        animate(model, data, t)
+
+    def scores(self, rollout, scenario, scored):
+        return scores(rollout, scenario, scored)
+
+    def pose_offsets(self, model):
+        return pose_offsets(model)
+
+
+DOMAIN = Treadmill()
