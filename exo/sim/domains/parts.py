@@ -137,11 +137,12 @@ def two_chamber(model, servo):
     return model.actuator_user[valve.id, actuator.MODEL] == actuator.TWO_CHAMBER
 
 
-def joint_lead(model, servo):
-    """How far (s) a wearer joint's target leads its reference: kv/kp, the velocity
-    feedforward that cancels the servo's damping, plus half a timestep, so that the target
-    held over a step is the reference at the step's midpoint (second order in dt)."""
-    return -servo.biasprm[2] / servo.gainprm[0] + 0.5 * model.opt.timestep
+def joint_lead(model, position):
+    """How far (s) a wearer joint's target leads its reference: kv/kp of its position
+    servo (a compiled actuator), the velocity feedforward that cancels the servo's damping,
+    plus half a timestep, so that the target held over a step is the reference at the
+    step's midpoint (second order in dt)."""
+    return -position.biasprm[2] / position.gainprm[0] + 0.5 * model.opt.timestep
 
 
 def layout(model, parts, wearer_gain):

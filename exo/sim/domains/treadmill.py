@@ -43,8 +43,8 @@ HIPS = tuple(
     for p, s in SIDES
 )
 WEARER_JOINTS = tuple(
-    parts.WearerJoint(f"{p}{joint}", f"{p}{joint}", gait_joint, joint, leg, s)
-    for leg, (p, s) in enumerate(SIDES)
+    parts.WearerJoint(f"{p}{joint}", f"{p}{joint}", gait_joint, joint, side, s)
+    for side, (p, s) in enumerate(SIDES)
     for joint, gait_joint in (("knee", gait.KNEE), ("ankle", gait.ANKLE))
 )
 VERTICAL_GRF = parts.Panel("vertical ground\nreaction", "GRF")
