@@ -50,7 +50,7 @@ def built(name, *assignments):
 
 
 def test_the_models_are_the_files_the_domains_and_the_leg_load():
-    loaded = {domain.MODEL for domain in DOMAINS.values()} | {parts.LEG}
+    loaded = {domain.model_file for domain in DOMAINS.values()} | {parts.LEG}
     assert loaded <= set(FILES)
     assert set(FRAGMENTS) <= set(FILES)
 
@@ -67,22 +67,22 @@ def test_every_file_compiles_on_its_own(relative):
 def test_the_composed_models_have_every_part_their_domains_name(domain_name):
     domain = DOMAINS[domain_name]
     the_scenario, model = built(SCENARIOS[domain_name], "wearer.hip_torque_fraction=0.1")
-    the_parts = domain.model_parts(the_scenario)
+    the_parts = domain.parts(the_scenario)
     assert the_parts.wearers or domain_name == "paper-bench"
-    for hip in the_parts.hips:
-        model.actuator(hip.actuator), model.joint(hip.joint)  # a KeyError names what is missing
-        for sensor in (hip.angle_sensor, hip.velocity_sensor, hip.torque_sensor):
-            model.sensor(sensor)
     for servo in the_parts.servos:
-        model.actuator(servo.actuator), model.joint(servo.joint)
+        model.actuator(servo.actuator), model.joint(servo.joint)  # a KeyError names the part
+        for sensor in (servo.angle_sensor, servo.velocity_sensor, servo.torque_sensor):
+            model.sensor(sensor)
+    for joint in the_parts.wearer_joints:
+        model.actuator(joint.actuator), model.joint(joint.joint)
     for wearer in the_parts.wearers:
         assert (
             model.actuator(wearer.actuator).trnid[0]
-            == model.joint(the_parts.hips[wearer.hip].joint).id
+            == model.joint(the_parts.servos[wearer.servo].joint).id
         )
     for gauge in the_parts.gauges:
         assert gauge.component < model.sensor(gauge.sensor).dim[0]
-    for joint in domain.POSED_JOINTS:
+    for joint in domain.trace(the_scenario).posed_joints():
         model.joint(joint)
     assert model.nuser_actuator == actuator.NUSER
     assert set(model.key(i).name for i in range(model.nkey)) <= {"home", "heel_strike", "seated"}
@@ -176,5 +176,5 @@ def test_the_left_and_right_exoskeleton_links_are_outside_their_thighs_in_two_co
 
 def test_every_spec_a_domain_loads_is_sized_for_the_hydraulic_user_data():
     for domain in DOMAINS.values():
-        model = compiled(parts.load_spec(domain.MODEL, 1e-4))
+        model = compiled(parts.load_spec(domain.model_file, 1e-4))
         assert model.nuser_actuator == actuator.NUSER

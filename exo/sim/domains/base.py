@@ -34,6 +34,7 @@ class Domain:
 
     name = ""
     description = ""  # one line
+    model_file = ""  # its MJCF, relative to models/
     plant_reads = ()  # scenario sections its plant reads beyond the physical ones (cache key)
 
     def parts(self, scenario):

@@ -34,6 +34,7 @@ class PaperBench(Domain):
 
     name = NAME
     description = DESCRIPTION
+    model_file = MODEL
 
     def parts(self, scenario):
         return PARTS

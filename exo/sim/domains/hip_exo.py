@@ -65,6 +65,7 @@ class HipExo(Domain):
 
     name = NAME
     description = DESCRIPTION
+    model_file = MODEL
 
     def parts(self, scenario):
         return model_parts(scenario)

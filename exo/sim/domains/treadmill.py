@@ -358,6 +358,7 @@ class Treadmill(Domain):
 
     name = NAME
     description = DESCRIPTION
+    model_file = MODEL
     plant_reads = PLANT_READS
 
     def parts(self, scenario):
