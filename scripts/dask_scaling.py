@@ -23,12 +23,11 @@ def trials_per_second(workers, trials):
         dashboard_address=None,
     ) as cluster, tempfile.TemporaryDirectory() as folder:  # fmt: skip
         # one warm-up trial loads the compiled loop on every worker
-        tune.run("hip-gait", 1, f"{folder}/warm", conditions=CONDITIONS, holdout=(),
-                 dask=cluster.scheduler_address, progress=False)  # fmt: skip
-        summary = tune.run(
-            "hip-gait", trials, f"{folder}/study", conditions=CONDITIONS, holdout=(),
-            dask=cluster.scheduler_address, progress=False,
-        )  # fmt: skip
+        for count, name in ((1, "warm"), (trials, "study")):
+            summary = tune.run(
+                tune.Study("hip-gait", count, f"{folder}/{name}", conditions=CONDITIONS,
+                           holdout=(), dask=cluster.scheduler_address, progress=False)
+            )  # fmt: skip
         return summary["trials_per_second"]
 
 

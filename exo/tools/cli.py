@@ -45,24 +45,28 @@ def interrupted(error, kept):
     return EXIT_TERMINATED if isinstance(error, Terminated) else EXIT_INTERRUPTED
 
 
+def _set_argument(parser, help):
+    """``--set KEY=VALUE``, repeatable, into ``args.assignments``."""
+    parser.add_argument(
+        "--set", dest="assignments", action="append", default=[], metavar="KEY=VALUE", help=help
+    )
+
+
 def _scenario_arguments(parser):
+    """The scenario (positional) and ``--set``."""
     parser.add_argument(
         "scenario",
         help="a built-in scenario name (see 'exo scenarios'), a .toml file, or a run "
         "folder's scenario.toml",
     )
-    parser.add_argument(
-        "--set",
-        dest="assignments",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scenario key, value in TOML syntax, SI units (e.g. sensor.delay=1.0 "
+    _set_argument(
+        parser, "override a scenario key, value in TOML syntax, SI units (e.g. sensor.delay=1.0 "
         "for a 1 s delay); repeatable; 'exo show SCENARIO' lists every key",
-    )
+    )  # fmt: skip
 
 
 def _video_arguments(parser):
+    """The video's frame rate, size, camera and overlay."""
     parser.add_argument("--fps", type=int, default=30, help="video frames per simulated second")
     parser.add_argument("--width", type=int, default=640, help="video width, pixels (even)")
     parser.add_argument("--height", type=int, default=480, help="video height, pixels (even)")
@@ -131,16 +135,21 @@ def command_run(args):
             return interrupted(error, kept)
     for line in rollout.warnings:
         print(f"exo: warning: {line}", file=sys.stderr)
+    print(_run_report(args, rollout, scores, out, written))
+    return EXIT_DIVERGED if rollout.diverged else 0
+
+
+def _run_report(args, rollout, scores, out, written):
+    """What ``exo run`` prints: the scenario, its scores and the files written."""
     rms = scores["rms_error_deg"]
     overrides = f" with {', '.join(args.assignments)}" if args.assignments else ""
-    print(
+    return (
         f"{args.scenario}{overrides}\n"
         f"  {rollout.message}: RMS hip error {'n/a' if rms is None else f'{rms:.3f} deg'}, "
         f"peak pressure {scores['max_abs_pressure_pa'] / 1e6:.2f} MPa, "
         f"{scores['steps_per_second']:,.0f} steps/s ({rollout.backend})\n"
         f"  wrote {out}/: {', '.join(written)}"
     )
-    return EXIT_DIVERGED if rollout.diverged else 0
 
 
 def command_render(args):
@@ -202,12 +211,12 @@ def command_bench(args):
     return 0
 
 
-def command_tune(args):
-    """Tune the controller's gains with Optuna over a set of conditions."""
+def _penalties(texts):
+    """The objective's weights of ``--penalty NAME=WEIGHT`` texts, the others the defaults."""
     from exo.tools import tune
 
-    weights = {}
-    for text in args.penalty:
+    weights = dict(tune.DEFAULT_WEIGHTS)
+    for text in texts:
         name, _, value = text.partition("=")
         if name not in tune.DEFAULT_WEIGHTS:
             raise scenario.ScenarioError(
@@ -221,19 +230,35 @@ def command_tune(args):
             raise scenario.ScenarioError(
                 f"--penalty {name}: weight must be a finite number >= 0, got {value}"
             )
+    return weights
+
+
+def command_tune(args):
+    """Tune the controller's gains with Optuna over a set of conditions."""
+    from exo.tools import tune
+
+    weights = _penalties(args.penalty)
     if args.trials < 1:
         raise scenario.ScenarioError(f"--trials must be at least 1, got {args.trials}")
+    study = tune.Study(
+        scenario=args.scenario, trials=args.trials, out=args.out,
+        assignments=tuple(args.assignments), params=tuple(args.param),
+        conditions=tuple(args.condition) or tune.DEFAULT_CONDITIONS,
+        holdout=tuple(args.holdout) or tune.DEFAULT_HOLDOUT, weights=weights,
+        seed=args.seed, sampler=args.sampler, workers=args.workers, dask=args.dask,
+        storage=args.storage, resume=args.resume, force=args.force,
+    )  # fmt: skip
     try:
-        summary = tune.run(
-            args.scenario, args.trials, args.out, assignments=args.assignments, params=args.param,
-            conditions=args.condition or tune.DEFAULT_CONDITIONS,
-            holdout=args.holdout or tune.DEFAULT_HOLDOUT, weights=weights, workers=args.workers,
-            dask=args.dask, seed=args.seed, sampler=args.sampler, storage=args.storage,
-            resume=args.resume, force=args.force,
-        )  # fmt: skip
+        summary = tune.run(study)
     except KeyboardInterrupt as error:
         return interrupted(error, f"the finished trials are kept; --resume continues the study in "
                            f"{args.out}")  # fmt: skip
+    print(_tune_report(summary, args.out))
+    return 0
+
+
+def _tune_report(summary, out):
+    """What ``exo tune`` prints: the best objective, default against tuned RMS, the files."""
     lines = [f"{summary['trials']} trials, best objective {summary['best_value']:.4g}"]
     for group in ("tuning", "holdout"):
         if group in summary:
@@ -242,10 +267,9 @@ def command_tune(args):
                 f"  {group} conditions: mean RMS {g['default_mean_rms_deg']:.3f} deg (default) -> "
                 f"{g['tuned_mean_rms_deg']:.3f} deg (tuned), {100 * g['rms_reduction']:.0f} % lower"
             )
-    lines.append(f"  wrote {args.out}/best.toml (exo run accepts it), trials.csv, history.png, "
+    lines.append(f"  wrote {out}/best.toml (exo run accepts it), trials.csv, history.png, "
                  "comparison.png, summary.json")  # fmt: skip
-    print("\n".join(lines))
-    return 0
+    return "\n".join(lines)
 
 
 def command_identify(args):
@@ -264,6 +288,12 @@ def command_identify(args):
             return interrupted(error, "nothing was written")
     for line in warnings:
         print(f"exo: warning: {line}", file=sys.stderr)
+    print(_identify_report(summary, args, out))
+    return 0
+
+
+def _identify_report(summary, args, out):
+    """What ``exo identify`` prints: each key's value and interval, the residual, the files."""
     lines = [f"{args.scenario}: identified from {args.data} ({summary['samples']} samples, "
              f"{summary['rollouts']} rollouts)"]  # fmt: skip
     for key, entry in summary["parameters"].items():
@@ -276,8 +306,7 @@ def command_identify(args):
     lines.append(f"  residual RMS: {rms}")
     lines.append(f"  wrote {out}/: identification.json, identified.toml (exo run and exo tune "
                  "accept it), identification.png")  # fmt: skip
-    print("\n".join(lines))
-    return 0
+    return "\n".join(lines)
 
 
 def command_show(args):
@@ -322,37 +351,60 @@ def _version():
         return "unknown (not installed)"
 
 
-def build_parser():
-    parser = argparse.ArgumentParser(
-        prog="exo",
-        description="Simulate a hydraulic hip exoskeleton in MuJoCo: a sliding-mode "
-        "controller on a delay-compensating observer drives the valve current of a rotary "
-        "servo that carries a walking leg. SI units throughout (s, rad, Pa, V).",
-        epilog="Quick start: exo run hip-gait --video --plot --out runs/gait",
-    )
-    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
-    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+def _out_argument(parser, help="output folder"):
+    """``--out DIR``, required."""
+    parser.add_argument("--out", required=True, metavar="DIR", help=help)
 
+
+def _force_argument(parser, help="overwrite a non-empty output folder"):
+    """``--force``: replace what an earlier command left in ``--out``."""
+    parser.add_argument("--force", action="store_true", help=help)
+
+
+def _workers_argument(parser, what):
+    """``--workers N``, the parallel ``what`` (default: the cores)."""
+    parser.add_argument("--workers", type=int, default=None, help=f"{what} (default: cores)")
+
+
+def _backend_argument(parser, default, help):
+    """``--backend`` of the closed loop."""
+    parser.add_argument(
+        "--backend", choices=["auto", "native", "python"], default=default, help=help
+    )
+
+
+def _plot_argument(parser, help):
+    """``--plot``: also plot what ``help`` says."""
+    parser.add_argument("--plot", action="store_true", help=help)
+
+
+def _resume_argument(parser, help):
+    """``--resume``: continue in the output folder."""
+    parser.add_argument("--resume", action="store_true", help=help)
+
+
+def add_run_parser(commands):
+    """``exo run``."""
     run = commands.add_parser(
         "run", help="run a scenario headless and write a run folder",
         description="Run a scenario and write DIR/metrics.json, trace.csv (1 kHz, SI units), "
         "scenario.toml (resolved: 'exo run DIR/scenario.toml' repeats it) and run.json.",
     )  # fmt: skip
     _scenario_arguments(run)
-    run.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    run.add_argument("--force", action="store_true", help="overwrite a non-empty output folder")
+    _out_argument(run)
+    _force_argument(run)
     run.add_argument("--video", action="store_true", help="also render DIR/video.mp4")
-    run.add_argument(
-        "--plot", action="store_true",
-        help="also plot DIR/plot.png (angle, error, pressure, valve current)",
-    )  # fmt: skip
-    run.add_argument(
-        "--backend", choices=["auto", "native", "python"], default=None,
-        help="closed-loop implementation (default: the scenario's, auto = native if numba works)",
+    _plot_argument(run, "also plot DIR/plot.png (angle, error, pressure, valve current)")
+    _backend_argument(
+        run, None, "closed-loop implementation (default: the scenario's, auto = native if "
+        "numba works)",
     )  # fmt: skip
     _video_arguments(run)
     run.set_defaults(handler=command_run)
 
+
+def add_render_parser(commands):
+    """``exo render``."""
     render = commands.add_parser(
         "render", help="render the video of a saved run folder",
         description="Render RUN/video.mp4 from a run folder's trace (offscreen, MUJOCO_GL).",
@@ -362,6 +414,9 @@ def build_parser():
     _video_arguments(render)
     render.set_defaults(handler=command_render)
 
+
+def add_sweep_parser(commands):
+    """``exo sweep``."""
     sweep = commands.add_parser(
         "sweep", help="run a scenario over grids of keys on every core",
         description="Run the product of the grids; write DIR/results.csv and DIR/runs/NNN/.",
@@ -372,24 +427,22 @@ def build_parser():
         help="values of one key (TOML syntax, SI units), e.g. sensor.delay=0.2,0.5,1.0 (s); "
         "repeatable: the product is run",
     )  # fmt: skip
-    sweep.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    sweep.add_argument("--force", action="store_true", help="overwrite a non-empty output folder")
-    sweep.add_argument(
-        "--resume", action="store_true",
-        help="continue the sweep in DIR: run only the runs results.csv does not hold yet",
-    )  # fmt: skip
-    sweep.add_argument("--workers", type=int, default=None, help="parallel runs (default: cores)")
+    _out_argument(sweep)
+    _force_argument(sweep)
+    _resume_argument(
+        sweep, "continue the sweep in DIR: run only the runs results.csv does not hold yet"
+    )
+    _workers_argument(sweep, "parallel runs")
     sweep.add_argument("--traces", action="store_true", help="keep each run's trace.csv")
-    sweep.add_argument(
-        "--backend", choices=["auto", "native", "python"], default="auto",
-        help="auto/native: threads over the compiled loop; python: processes",
-    )  # fmt: skip
-    sweep.add_argument(
-        "--plot", action="store_true",
-        help="plot the error against the first grid key and the overlaid trajectories",
-    )  # fmt: skip
+    _backend_argument(
+        sweep, "auto", "auto/native: threads over the compiled loop; python: processes"
+    )
+    _plot_argument(sweep, "plot the error against the first grid key and the overlaid trajectories")
     sweep.set_defaults(handler=command_sweep)
 
+
+def add_bench_parser(commands):
+    """``exo bench``."""
     bench = commands.add_parser(
         "bench", help="steps per second of the closed loop against bare MuJoCo",
         description="Measure, in one process on a scenario's plant: bare mj_step, the hydraulic "
@@ -400,16 +453,16 @@ def build_parser():
     bench.add_argument(
         "--scenario", default="hip-gait", help="the scenario to measure on (default hip-gait)"
     )
-    bench.add_argument(
-        "--set", dest="assignments", action="append", default=[], metavar="KEY=VALUE",
-        help="override a scenario key (repeatable)",
-    )  # fmt: skip
+    _set_argument(bench, "override a scenario key (repeatable)")
     bench.add_argument("--json", action="store_true", help="print the figures as one JSON object")
     bench.add_argument("--repeats", type=int, default=5, help="repeats per figure (median taken)")
     bench.add_argument("--steps", type=int, default=100_000, help="physics steps per measurement")
-    bench.add_argument("--workers", type=int, default=None, help="batch workers (default: cores)")
+    _workers_argument(bench, "batch workers")
     bench.set_defaults(handler=command_bench)
 
+
+def add_tune_parser(commands):
+    """``exo tune``."""
     tune = commands.add_parser(
         "tune", help="tune the controller's gains with Optuna over conditions",
         description="Tune the gains against the mean, over the conditions, of the RMS hip error "
@@ -418,7 +471,7 @@ def build_parser():
     )  # fmt: skip
     _scenario_arguments(tune)
     tune.add_argument("--trials", type=int, required=True, help="trials in the study (in total)")
-    tune.add_argument("--out", required=True, metavar="DIR", help="output folder (holds the study)")
+    _out_argument(tune, "output folder (holds the study)")
     tune.add_argument(
         "--param", action="append", default=[], metavar="KEY=LOW:HIGH[:log]",
         help="a dimension of the search space in the key's units (repeatable; default: SMC "
@@ -442,7 +495,7 @@ def build_parser():
     )  # fmt: skip
     tune.add_argument("--sampler", choices=["tpe", "cmaes"], default="tpe", help="Optuna sampler")
     tune.add_argument("--seed", type=int, default=0, help="sampler seed")
-    tune.add_argument("--workers", type=int, default=None, help="local workers (default: cores)")
+    _workers_argument(tune, "local workers")
     tune.add_argument(
         "--dask", default=None, metavar="ADDRESS", help="Dask scheduler, e.g. tcp://HOST:8786"
     )
@@ -450,10 +503,13 @@ def build_parser():
         "--storage", default=None,
         help="Optuna storage URL (default: a journal file DIR/study.journal)",
     )  # fmt: skip
-    tune.add_argument("--resume", action="store_true", help="continue the study in DIR")
-    tune.add_argument("--force", action="store_true", help="start afresh in a non-empty DIR")
+    _resume_argument(tune, "continue the study in DIR")
+    _force_argument(tune, "start afresh in a non-empty DIR")
     tune.set_defaults(handler=command_tune)
 
+
+def add_identify_parser(commands):
+    """``exo identify``."""
     identify = commands.add_parser(
         "identify", help="identify a rig's hydraulics and delay from its log",
         description="Replay a log's valve current open loop through the scenario's plant and "
@@ -470,10 +526,13 @@ def build_parser():
         "sensor.delay, with bounds in its units (default: a third to three times the "
         "scenario's value; the delay 0 to 0.2 s); repeatable",
     )  # fmt: skip
-    identify.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    identify.add_argument("--force", action="store_true", help="replace an earlier result in DIR")
+    _out_argument(identify)
+    _force_argument(identify, "replace an earlier result in DIR")
     identify.set_defaults(handler=command_identify)
 
+
+def add_show_parser(commands):
+    """``exo show``."""
     show = commands.add_parser(
         "show", help="print the fully resolved scenario as TOML",
         description="Print the scenario with every key explicit; the keys derived from others "
@@ -487,8 +546,32 @@ def build_parser():
     )  # fmt: skip
     show.set_defaults(handler=command_show)
 
+
+def add_scenarios_parser(commands):
+    """``exo scenarios``."""
     listing = commands.add_parser("scenarios", help="list the built-in scenarios")
     listing.set_defaults(handler=command_scenarios)
+
+
+SUBCOMMANDS = (
+    add_run_parser, add_render_parser, add_sweep_parser, add_bench_parser, add_tune_parser,
+    add_identify_parser, add_show_parser, add_scenarios_parser,
+)  # fmt: skip
+
+
+def build_parser():
+    """The ``exo`` parser with every subcommand."""
+    parser = argparse.ArgumentParser(
+        prog="exo",
+        description="Simulate a hydraulic hip exoskeleton in MuJoCo: a sliding-mode "
+        "controller on a delay-compensating observer drives the valve current of a rotary "
+        "servo that carries a walking leg. SI units throughout (s, rad, Pa, V).",
+        epilog="Quick start: exo run hip-gait --video --plot --out runs/gait",
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for add_parser in SUBCOMMANDS:
+        add_parser(commands)
     return parser
 
 

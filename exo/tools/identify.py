@@ -31,11 +31,12 @@ import mujoco.rollout
 import numpy as np
 import scipy.optimize
 
+from exo.core import dotted
 from exo.physics.actuator import hydraulic_callback
 from exo.physics.gait import KNEE
 from exo.sim import loop, plant, scenario, simulation
 from exo.sim.references import leg_reference
-from exo.tools import files
+from exo.tools import files, params
 
 REQUIRED = ("t", "valve_current", "theta_measured")
 PRESSURE = "pressure_measured"
@@ -46,6 +47,7 @@ DELAY = "sensor.delay"
 SINGULAR = 1e-7  # of the largest singular value: below it, a direction the log does not see
 WIDE = 0.5  # a 95 % half-width above this share of the value: poorly identified
 Z95 = 1.959963984540054
+CACHE = 64  # rollouts the replay keeps
 OUTPUTS = ("identification.json", "identified.toml", "identification.png")
 
 
@@ -118,42 +120,41 @@ class Parameter(NamedTuple):
     scale: float
 
 
+def scenario_value(tree, key):
+    """The number at the identifiable ``key`` of ``tree``, a resolved scenario's dict."""
+    if key not in KEYS and not key.startswith(PREFIXES):
+        raise LogError(f"--param {key}: not identifiable; choose plant.hydraulics.*, "
+                       f"{', '.join(KEYS)}")  # fmt: skip
+    try:
+        value = dotted.lookup(tree, key)
+    except dotted.DottedKeyError:
+        raise LogError(f"--param {key}: no such scenario key") from None
+    if isinstance(value, bool) or not isinstance(value, float | int):
+        raise LogError(f"--param {key}: not a number (it is {value!r})")
+    return float(value)
+
+
+def default_range(key, value):
+    """A bare KEY's range: the delay 0 to 0.2 s, any other key a third to three times its
+    scenario ``value``."""
+    if key == DELAY:
+        return params.Range(key, 0.0, 0.2)
+    return params.Range(key, value / 3.0, value * 3.0)
+
+
 def parse_parameters(texts, base):
-    """The Parameters of ``--param KEY[=LOW:HIGH]`` texts for the resolved scenario ``base``:
-    default bounds a third to three times the scenario's value (a delay: 0 to 0.2 s)."""
+    """The Parameters of ``--param`` texts (``KEY=LOW:HIGH`` or KEY, see ``default_range``)
+    for the resolved scenario ``base``."""
     if not texts:
         raise LogError("exo identify needs at least one --param KEY[=LOW:HIGH]")
-    found = []
     tree = base.model_dump()
-    for text in texts:
-        key, sep, bounds = text.partition("=")
-        key = key.strip()
-        if key not in KEYS and not key.startswith(PREFIXES):
-            raise LogError(f"--param {key}: not identifiable; choose plant.hydraulics.*, "
-                           f"{', '.join(KEYS)}")  # fmt: skip
-        node = tree
-        for part in key.split("."):
-            if not isinstance(node, dict) or part not in node:
-                raise LogError(f"--param {key}: no such scenario key")
-            node = node[part]
-        if isinstance(node, bool) or not isinstance(node, float | int):
-            raise LogError(f"--param {key}: not a number (it is {node!r})")
-        value = float(node)
-        if sep:
-            try:
-                low, high = (float(v) for v in bounds.split(":"))
-            except ValueError:
-                raise LogError(f"--param {key}: bounds must be LOW:HIGH numbers, got "
-                               f"'{bounds}'") from None  # fmt: skip
-            if not (math.isfinite(low) and math.isfinite(high) and low < high):
-                raise LogError(f"--param {key}: bounds must be finite with LOW < HIGH, "
-                               f"got '{bounds}'")  # fmt: skip
-        elif key == DELAY:
-            low, high = 0.0, 0.2
-        else:
-            low, high = value / 3.0, value * 3.0
-        if key in (p.key for p in found):
-            raise LogError(f"--param {key}: named twice")
+    found = []
+    for key, low, high, log in params.parse_all(
+        texts, lambda key: default_range(key, scenario_value(tree, key))
+    ):
+        value = scenario_value(tree, key)
+        if log:
+            raise LogError(f"--param {key}: exo identify fits on a linear scale; drop ':log'")
         start = value if low <= value <= high else 0.5 * (low + high)
         scale = max(abs(start), 1e-3 * (high - low)) if key != DELAY else high - low
         found.append(Parameter(key, low, high, start, scale))
@@ -181,6 +182,7 @@ class Replay:
         self.current = np.where(held >= 0, log.valve_current[np.maximum(held, 0)], 0.0)
         self.layout = cfg.layout
         self.controls = self._wearer_controls(cfg.reference, model.nu)
+        self.cache = {}  # the last CACHE rollouts, by their plant keys' values
 
     def scenario(self, values):
         """The resolved scenario with ``values`` ({key: value}) set."""
@@ -232,6 +234,21 @@ class Replay:
         torque = sensordata[:, :, self.layout.index[loop.TORQUE_SENSOR, 0]]  # as the loop measures
         return angle, torque / self.layout.value[loop.DISPLACEMENT, 0]
 
+    def run(self, points):
+        """``simulate``, each point's rollout kept for the next asks (the fit asks again for
+        the points it has differentiated around)."""
+        keys = [tuple(sorted((k, v) for k, v in point.items() if k != DELAY)) for point in points]
+        todo = [point for point, key in zip(points, keys, strict=True) if key not in self.cache]
+        if todo:
+            angles, pressures = self.simulate(todo)
+            for point, angle, pressure in zip(todo, angles, pressures, strict=True):
+                key = tuple(sorted((k, v) for k, v in point.items() if k != DELAY))
+                self.cache[key] = (angle, pressure)
+        if len(self.cache) > CACHE:
+            for key in list(self.cache)[: len(self.cache) - CACHE]:
+                del self.cache[key]
+        return [self.cache[key] for key in keys]
+
     def measured(self, angle, pressure, delay):
         """The simulated late measurements at the log's times: each signal ``delay`` s late,
         linearly interpolated on the physics grid, at rest before t = 0."""
@@ -242,102 +259,104 @@ class Replay:
         )
 
 
-def _weights(log):
-    """Each signal's residual scale: its spread in the log (the fit is then unit-free)."""
-    theta = max(float(np.std(log.theta)), 1e-9)
-    pressure = max(float(np.std(log.pressure)), 1.0) if log.pressure is not None else None
-    return theta, pressure
+class Problem:
+    """The least-squares problem in scaled coordinates: key i = start_i + scale_i * x_i,
+    its residual each signal's misfit over its spread in the log (so unit-free)."""
 
+    def __init__(self, parameters, replay, delay):
+        self.parameters = parameters
+        self.replay = replay
+        self.log = replay.log
+        self.scenario_delay = delay  # s, used where the delay is not fitted
+        self.delay_index = next((i for i, p in enumerate(parameters) if p.key == DELAY), None)
+        self.plant_indices = [i for i, p in enumerate(parameters) if p.key != DELAY]
+        self.theta_scale = max(float(np.std(self.log.theta)), 1e-9)
+        self.pressure_scale = (
+            max(float(np.std(self.log.pressure)), 1.0) if self.log.pressure is not None else None
+        )
+        self.lower = np.array([(p.low - p.start) / p.scale for p in parameters])
+        self.upper = np.array([(p.high - p.start) / p.scale for p in parameters])
 
-def identify(raw, log, texts):
-    """Fit the keys of ``--param`` texts to the log; returns (result dict, identified raw
-    scenario dict, the simulated measurements at the fit, warnings)."""
-    base = scenario.validate(raw)
-    parameters = parse_parameters(texts, base)
-    replay = Replay(raw, log)
-    delay_index = next((i for i, p in enumerate(parameters) if p.key == DELAY), None)
-    theta_scale, pressure_scale = _weights(log)
-    plant_parameters = [i for i, p in enumerate(parameters) if p.key != DELAY]
+    def values(self, x):
+        """{key: value} at ``x``."""
+        return {p.key: p.start + p.scale * x[i] for i, p in enumerate(self.parameters)}
 
-    def values_of(x):
-        return {p.key: p.start + p.scale * x[i] for i, p in enumerate(parameters)}
+    def delay(self, x):
+        """The delay at ``x``, s."""
+        if self.delay_index is None:
+            return self.scenario_delay
+        p = self.parameters[self.delay_index]
+        return p.start + p.scale * x[self.delay_index]
 
-    def delay_of(x):
-        if delay_index is None:
-            return base.sensor.delay
-        p = parameters[delay_index]
-        return p.start + p.scale * x[delay_index]
+    def channels(self):
+        """The slices of the residual that are the angle's and (when logged) the pressure's."""
+        n = self.log.t.size
+        return [slice(0, n)] + ([slice(n, 2 * n)] if self.log.pressure is not None else [])
 
-    def residuals_of(angle, pressure, delay):
-        theta, p = replay.measured(angle, pressure, delay)
-        parts = [(theta - log.theta) / theta_scale]
-        if log.pressure is not None:
-            parts.append((p - log.pressure) / pressure_scale)
+    def misfit(self, angle, pressure, delay):
+        """The weighted residual of simulated (angle, pressure) seen ``delay`` s late."""
+        theta, p = self.replay.measured(angle, pressure, delay)
+        parts = [(theta - self.log.theta) / self.theta_scale]
+        if self.log.pressure is not None:
+            parts.append((p - self.log.pressure) / self.pressure_scale)
         return np.concatenate(parts)
 
-    cache = {}
+    def residual(self, x):
+        """The weighted residual at ``x``."""
+        ((angle, pressure),) = self.replay.run([self.values(x)])
+        return self.misfit(angle, pressure, self.delay(x))
 
-    def simulate(points):
-        keys = [tuple(sorted((k, v) for k, v in point.items() if k != DELAY)) for point in points]
-        todo = [point for point, key in zip(points, keys, strict=True) if key not in cache]
-        if todo:
-            angles, pressures = replay.simulate(todo)
-            for point, angle, pressure in zip(todo, angles, pressures, strict=True):
-                key = tuple(sorted((k, v) for k, v in point.items() if k != DELAY))
-                cache[key] = (angle, pressure)
-        if len(cache) > 64:
-            for key in list(cache)[: len(cache) - 64]:
-                del cache[key]
-        return [cache[key] for key in keys]
-
-    x0 = np.zeros(len(parameters))
-    if delay_index is not None:  # the delay first, by a grid over its bounds
-        p = parameters[delay_index]
-        ((angle, pressure),) = simulate([values_of(x0)])
-        step = min(replay.timestep, float(np.min(np.diff(log.t)))) / 2
-        grid = np.arange(p.low, p.high + step / 2, step)
-        costs = [np.sum(residuals_of(angle, pressure, d) ** 2) for d in grid]
-        x0[delay_index] = (grid[int(np.argmin(costs))] - p.start) / p.scale
-    lower = np.array([(p.low - p.start) / p.scale for p in parameters])
-    upper = np.array([(p.high - p.start) / p.scale for p in parameters])
-    x0 = np.clip(x0, lower, upper)
-
-    def fun(x):
-        ((angle, pressure),) = simulate([values_of(x)])
-        return residuals_of(angle, pressure, delay_of(x))
-
-    def jac(x):
-        steps = np.where(x + 1e-4 <= upper, 1e-4, -1e-4)
-        points = [values_of(x)]
-        for i in plant_parameters:
+    def jacobian(self, x):
+        """d residual / dx by forward differences of 1e-4 (backward at an upper bound): the
+        plant keys' columns from one batch of rollouts, the delay's by shifting."""
+        steps = np.where(x + 1e-4 <= self.upper, 1e-4, -1e-4)
+        points = [self.values(x)]
+        for i in self.plant_indices:
             moved = x.copy()
             moved[i] += steps[i]
-            points.append(values_of(moved))
-        runs = simulate(points)
-        base_residual = residuals_of(*runs[0], delay_of(x))
-        columns = np.zeros((base_residual.size, len(parameters)))
-        for column, i in enumerate(plant_parameters, start=1):
-            columns[:, i] = (residuals_of(*runs[column], delay_of(x)) - base_residual) / steps[i]
-        if delay_index is not None:
-            i = delay_index
+            points.append(self.values(moved))
+        runs = self.replay.run(points)
+        base_residual = self.misfit(*runs[0], self.delay(x))
+        columns = np.zeros((base_residual.size, len(self.parameters)))
+        for column, i in enumerate(self.plant_indices, start=1):
+            columns[:, i] = (self.misfit(*runs[column], self.delay(x)) - base_residual) / steps[i]
+        if self.delay_index is not None:
+            i = self.delay_index
             moved = x.copy()
             moved[i] += steps[i]
-            columns[:, i] = (residuals_of(*runs[0], delay_of(moved)) - base_residual) / steps[i]
+            columns[:, i] = (self.misfit(*runs[0], self.delay(moved)) - base_residual) / steps[i]
         return columns
 
-    fit = scipy.optimize.least_squares(
-        fun, x0, jac=jac, bounds=(lower, upper), x_scale="jac", max_nfev=60, xtol=1e-10,
+    def start(self):
+        """The first x: every key at its start, the delay (when fitted) the best of a grid
+        over its bounds at half the finer of the physics step and the log's sample time."""
+        x0 = np.zeros(len(self.parameters))
+        if self.delay_index is not None:
+            p = self.parameters[self.delay_index]
+            ((angle, pressure),) = self.replay.run([self.values(x0)])
+            step = min(self.replay.timestep, float(np.min(np.diff(self.log.t)))) / 2
+            grid = np.arange(p.low, p.high + step / 2, step)
+            costs = [np.sum(self.misfit(angle, pressure, d) ** 2) for d in grid]
+            x0[self.delay_index] = (grid[int(np.argmin(costs))] - p.start) / p.scale
+        return np.clip(x0, self.lower, self.upper)
+
+
+def fit(problem):
+    """scipy.optimize.least_squares on ``problem`` from its start; the OptimizeResult."""
+    return scipy.optimize.least_squares(
+        problem.residual, problem.start(), jac=problem.jacobian,
+        bounds=(problem.lower, problem.upper), x_scale="jac", max_nfev=60, xtol=1e-10,
         ftol=1e-12, gtol=1e-10,
     )  # fmt: skip
-    x = fit.x
-    values = values_of(x)
-    ((angle, pressure),) = simulate([values])
-    theta_fit, pressure_fit = replay.measured(angle, pressure, delay_of(x))
-    jacobian = jac(x)
-    n = log.t.size
-    channels = [slice(0, n)] + ([slice(n, 2 * n)] if log.pressure is not None else [])
-    residual = fun(x)
-    information = np.zeros((len(parameters), len(parameters)))
+
+
+def covariance(jacobian, residual, channels):
+    """(covariance of x, indices the log cannot identify): the information matrix
+    sum_c J_c^T J_c / s_c^2 over the residual's channels, its directions below SINGULAR of
+    the largest eigenvalue unseen (every key with a share above 0.1 in one), the rest
+    inverted; an unseen key's row and column are infinite."""
+    size = jacobian.shape[1]
+    information = np.zeros((size, size))
     for channel in channels:
         variance = max(float(np.mean(residual[channel] ** 2)), 1e-300)
         information += jacobian[channel].T @ jacobian[channel] / variance
@@ -345,11 +364,18 @@ def identify(raw, log, texts):
     blind = eigenvalues < SINGULAR * max(eigenvalues.max(), 1e-300)
     unseen = set()
     for column in np.where(blind)[0]:
-        unseen |= {i for i in range(len(parameters)) if abs(vectors[i, column]) > 0.1}
-    seen = [i for i in range(len(parameters)) if i not in unseen]
-    covariance = np.full((len(parameters), len(parameters)), np.inf)
+        unseen |= {i for i in range(size) if abs(vectors[i, column]) > 0.1}
+    seen = [i for i in range(size) if i not in unseen]
+    result = np.full((size, size), np.inf)
     if seen:
-        covariance[np.ix_(seen, seen)] = np.linalg.inv(information[np.ix_(seen, seen)])
+        result[np.ix_(seen, seen)] = np.linalg.inv(information[np.ix_(seen, seen)])
+    return result, unseen
+
+
+def intervals(parameters, values, covariance, unseen):
+    """({key: value, 95 % interval, identifiable}, {key: identified value}, warnings): no
+    value for an unseen key, a warning for one poorly identified (half-width above WIDE of
+    the value) or ended at a bound."""
     warnings, result, identified = [], {}, {}
     for i, p in enumerate(parameters):
         if i in unseen:
@@ -370,22 +396,43 @@ def identify(raw, log, texts):
         result[p.key] = {"value": value, "ci95": [value - half, value + half],
                          "identifiable": True}  # fmt: skip
         identified[p.key] = value
-    rms = {"theta_measured": float(np.sqrt(np.mean((theta_fit - log.theta) ** 2)))}
-    if log.pressure is not None:
-        rms[PRESSURE] = float(np.sqrt(np.mean((pressure_fit - log.pressure) ** 2)))
+    return result, identified, warnings
+
+
+def identify(raw, log, texts):
+    """Fit the keys of ``--param`` texts to the log; returns (result dict, identified raw
+    scenario dict, the simulated measurements at the fit, warnings)."""
+    base = scenario.validate(raw)
+    problem = Problem(parse_parameters(texts, base), Replay(raw, log), base.sensor.delay)
+    solution = fit(problem)
+    x = solution.x
+    values = problem.values(x)
+    ((angle, pressure),) = problem.replay.run([values])
+    fitted = problem.replay.measured(angle, pressure, problem.delay(x))
+    spread, unseen = covariance(problem.jacobian(x), problem.residual(x), problem.channels())
+    result, identified, warnings = intervals(problem.parameters, values, spread, unseen)
     summary = {
         "parameters": result,
-        "residual_rms": rms,
-        "samples": int(n),
-        "rollouts": int(fit.nfev + (fit.njev or 0) * (1 + len(plant_parameters))),
+        "residual_rms": residual_rms(log, fitted),
+        "samples": int(log.t.size),
+        "rollouts": int(solution.nfev + (solution.njev or 0) * (1 + len(problem.plant_indices))),
         "optimizer": {
-            "status": fit.message,
-            "evaluations": int(fit.nfev),
-            "jacobians": int(fit.njev or 0),
+            "status": solution.message,
+            "evaluations": int(solution.nfev),
+            "jacobians": int(solution.njev or 0),
         },
     }
     new_raw = scenario.apply_assignments(raw, [f"{k}={float(v)!r}" for k, v in identified.items()])
-    return summary, new_raw, (theta_fit, pressure_fit), warnings
+    return summary, new_raw, fitted, warnings
+
+
+def residual_rms(log, fitted):
+    """{signal: RMS of logged minus simulated at the fit}, in the signal's units."""
+    theta_fit, pressure_fit = fitted
+    rms = {"theta_measured": float(np.sqrt(np.mean((theta_fit - log.theta) ** 2)))}
+    if log.pressure is not None:
+        rms[PRESSURE] = float(np.sqrt(np.mean((pressure_fit - log.pressure) ** 2)))
+    return rms
 
 
 def write(out, the_raw, summary, log, fitted, source):

@@ -12,10 +12,11 @@ import csv
 import itertools
 import json
 import pathlib
-import sys
 
+from exo.core import dotted
 from exo.sim import batch, scenario, simulation
-from exo.tools import files, plots, runs
+from exo.tools import files, plots, runs, tables
+from exo.tools.progress import bar as progress_bar
 
 SCORES = (
     "rms_error_rad", "rms_error_deg", "max_error_deg", "max_abs_pressure_pa",
@@ -70,14 +71,6 @@ def _row(result, grid_assignments):
         row[name] = "" if result.metrics is None else result.metrics.get(name)
     row["message"] = result.error or result.metrics.get("message", "")
     return row
-
-
-def _write_table(path, rows, keys):
-    columns = ["run", *keys, "status", *SCORES, "message"]
-    with files.atomic_path(path) as temporary, open(temporary, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, columns)
-        writer.writeheader()
-        writer.writerows(row for row in rows if row is not None)
 
 
 SWEEP_OUTPUTS = ("results.csv", "sweep.json", "runs", "trajectories.png", "error_vs_*.png")
@@ -150,7 +143,7 @@ def run(name, grid_texts, assignments, out, workers=None, force=False, keep_trac
         rows = [None] * len(combos)
         for index, result in done.items():
             rows[index] = _row(result, combos[index])
-        bar = _progress_bar(len(combos), len(done)) if progress else None
+        bar = progress_bar(len(combos), len(done), unit="run") if progress else None
 
         def finished(result):
             with files.together():  # a finished run's folder and its row
@@ -163,7 +156,11 @@ def run(name, grid_texts, assignments, out, workers=None, force=False, keep_trac
                         files.write_csv(
                             folder / "trace.csv", result.rollout.columns, result.rollout.trace
                         )
-                _write_table(table, rows, keys)
+                tables.write_table(
+                    [row for row in rows if row is not None],
+                    ["run", *keys, "status", *SCORES, "message"],
+                    table,
+                )
             if bar is not None:
                 bar.update(1)
                 bar.set_postfix_str(f"last: {result.status}")
@@ -181,12 +178,6 @@ def run(name, grid_texts, assignments, out, workers=None, force=False, keep_trac
         if plot:
             _plot(out, results, grids)
     return results
-
-
-def _progress_bar(total, done=0):
-    from tqdm import tqdm
-
-    return tqdm(total=total, initial=done, unit="run", file=sys.stderr, dynamic_ncols=True)
 
 
 def _plot(out, results, grids):
@@ -222,8 +213,5 @@ def _plot(out, results, grids):
 
 
 def value_of(the_scenario, key):
-    """The value of a dotted key in a scenario."""
-    node = the_scenario.model_dump()
-    for part in key.split("."):
-        node = node[part]
-    return node
+    """The value of a dotted key in a resolved scenario."""
+    return dotted.lookup(the_scenario.model_dump(), key)

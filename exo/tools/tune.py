@@ -20,18 +20,21 @@ Outputs: ``best.toml`` (the base scenario with the best gains, for ``exo run``),
 tuning and the held-out conditions) and ``summary.json``.
 """
 
-import csv
 import dataclasses
 import json
 import math
 import pathlib
 import sys
 import time
+from collections.abc import Mapping
+from typing import NamedTuple
 
 import tomli_w
 
+from exo.core import dotted
 from exo.sim import batch, metrics, scenario, simulation
-from exo.tools import files, sweep
+from exo.tools import files, params, sweep, tables
+from exo.tools.progress import bar as progress_bar
 
 DEFAULT_SPACE = {
     "controller.smc.lambda1": (400.0, 10000.0, True),
@@ -48,52 +51,88 @@ DEFAULT_HOLDOUT = ("sensor.delay=0.5,1.0", "plant.leg_mass_scale=0.9,1.1")
 DEFAULT_WEIGHTS = {"pressure": 0.5, "saturation": 1.0, "chattering": 1e-4, "diverged": 100.0}
 
 
-@dataclasses.dataclass(frozen=True)
-class Parameter:
-    """One dimension of the search space."""
-
-    key: str
-    low: float
-    high: float
-    log: bool
-
-
-def parse_parameter(text):
-    """A Parameter from 'KEY=LOW:HIGH' or 'KEY=LOW:HIGH:log'."""
-    key, sep, bounds = text.partition("=")
-    parts = bounds.split(":")
-    if not sep or len(parts) not in (2, 3) or (len(parts) == 3 and parts[2] != "log"):
-        raise scenario.ScenarioError(f"--param expects KEY=LOW:HIGH[:log], got '{text}'")
-    try:
-        low, high = float(parts[0]), float(parts[1])
-    except ValueError:
-        raise scenario.ScenarioError(
-            f"--param {key}: bounds must be numbers, got '{bounds}'"
-        ) from None
-    if not (math.isfinite(low) and math.isfinite(high)):
-        raise scenario.ScenarioError(f"--param {key}: bounds must be finite, got '{bounds}'")
-    return Parameter(key.strip(), low, high, len(parts) == 3)
+def default_range(key):
+    """The default search space's Range of ``key``, or None when it has none."""
+    return params.Range(key, *DEFAULT_SPACE[key]) if key in DEFAULT_SPACE else None
 
 
 def search_space(texts, base_raw):
-    """The Parameters of ``--param`` texts (the default space when none), checked: bounds
-    ordered, log bounds positive, and every key a valid scenario key at both bounds."""
-    space = [parse_parameter(t) for t in texts] or [
-        Parameter(key, low, high, log) for key, (low, high, log) in DEFAULT_SPACE.items()
+    """The Ranges of ``--param`` texts (a bare KEY of the default space takes its range; no
+    texts: the default space), every key a valid scenario key at both bounds."""
+    space = params.parse_all(texts, default_range) or [
+        params.Range(key, *bounds) for key, bounds in DEFAULT_SPACE.items()
     ]
     for parameter in space:
-        if not parameter.low < parameter.high:
-            raise scenario.ScenarioError(
-                f"search space '{parameter.key}': lower bound {parameter.low:g} is not below "
-                f"the upper bound {parameter.high:g}"
-            )
-        if parameter.log and parameter.low <= 0:
-            raise scenario.ScenarioError(
-                f"search space '{parameter.key}': a log range needs a positive lower bound"
-            )
         for bound in (parameter.low, parameter.high):
             scenario.validate(scenario.apply_assignments(base_raw, [f"{parameter.key}={bound!r}"]))
     return space
+
+
+@dataclasses.dataclass(frozen=True)
+class Study:
+    """A study as asked for: the scenario (a built-in name or a .toml) with ``--set``
+    assignments, the ``--param`` texts of the search space (none: DEFAULT_SPACE), the
+    condition grids every trial runs and the held-out ones, the objective's weights (any
+    left out: DEFAULT_WEIGHTS), the trials in total, the sampler and its seed, local
+    workers or a Dask scheduler's address, the Optuna storage URL (None: a journal file
+    in ``out``), and the output folder."""
+
+    scenario: str
+    trials: int
+    out: str | pathlib.Path
+    assignments: tuple[str, ...] = ()
+    params: tuple[str, ...] = ()
+    conditions: tuple[str, ...] = DEFAULT_CONDITIONS
+    holdout: tuple[str, ...] = DEFAULT_HOLDOUT
+    weights: Mapping[str, float] = dataclasses.field(default_factory=dict)
+    seed: int = 0
+    sampler: str = "tpe"
+    workers: int | None = None
+    dask: str | None = None
+    storage: str | None = None
+    resume: bool = False
+    force: bool = False
+    progress: bool = True  # a progress bar on stderr (when it is a terminal)
+
+    def __post_init__(self):
+        object.__setattr__(self, "weights", {**DEFAULT_WEIGHTS, **self.weights})
+
+
+class Conditions(NamedTuple):
+    """Conditions to run: raw scenario dicts and their labels ('sensor.delay=0.2, ...')."""
+
+    raws: list
+    labels: list
+
+
+@dataclasses.dataclass(frozen=True)
+class Plan:
+    """A Study resolved and checked: the scenario as loaded (``base_raw``), with its
+    assignments (``tuned_raw``), the search space and the conditions."""
+
+    base_raw: dict
+    assignments: tuple[str, ...]
+    tuned_raw: dict
+    space: list
+    tuning: Conditions
+    holdout: Conditions
+    description: str
+
+
+def plan(study):
+    """The Plan of ``study``; raises ScenarioError naming a bad key, bound or grid."""
+    base_raw = scenario.load_raw(study.scenario)
+    tuned_raw = scenario.apply_assignments(base_raw, list(study.assignments))
+    scenario.validate(tuned_raw)
+    space = search_space(study.params, tuned_raw)
+    tuning = condition_raws(base_raw, study.assignments, study.conditions)
+    holdout = (
+        condition_raws(base_raw, study.assignments, study.holdout)
+        if study.holdout
+        else Conditions([], [])
+    )
+    description = scenario.validate(base_raw).description
+    return Plan(base_raw, tuple(study.assignments), tuned_raw, space, tuning, holdout, description)
 
 
 def objective(scores, weights):
@@ -176,18 +215,19 @@ class DaskPool:
 
 
 def condition_raws(base_raw, assignments, grids):
-    """The raw scenario dicts of every condition, and their labels."""
+    """The Conditions of the product of ``grids`` on the scenario with ``assignments``."""
     combos = sweep.combinations([sweep.parse_grid(g) for g in grids])
     raws = [scenario.apply_assignments(base_raw, [*assignments, *combo]) for combo in combos]
     for raw in raws:
         scenario.validate(raw)
-    return raws, [", ".join(combo) for combo in combos]
+    return Conditions(raws, [", ".join(combo) for combo in combos])
 
 
-def evaluate(pool, raws, weights, params):
-    """(trial value, per-condition metrics, failure) of a parameter set over the condition
-    raws; the value is None and ``failure`` says why when a condition could not run."""
-    trial_raws = [scenario.apply_assignments(raw, _assignments(params)) for raw in raws]
+def evaluate(pool, raws, weights, point):
+    """(trial value, per-condition metrics, failure) of the parameter set ``point`` ({key:
+    value}) over the condition raws; the value is None and ``failure`` says why when a
+    condition could not run."""
+    trial_raws = [scenario.apply_assignments(raw, _assignments(point)) for raw in raws]
     outcomes = pool.map(trial_raws)
     scores = [outcome[0] for outcome in outcomes]
     failures = [outcome[1] for outcome in outcomes if outcome[1] is not None]
@@ -196,13 +236,14 @@ def evaluate(pool, raws, weights, params):
     return sum(objective(s, weights) for s in scores) / len(scores), scores, None
 
 
-def _assignments(params):
-    return [f"{key}={value!r}" for key, value in params.items()]
+def _assignments(point):
+    return [f"{key}={value!r}" for key, value in point.items()]
 
 
-def _default_params(base_raw, space):
-    resolved = scenario.validate(base_raw)
-    values = {p.key: float(sweep.value_of(resolved, p.key)) for p in space}
+def _default_params(raw, space):
+    """The scenario's own values of the space's keys, or None when one is outside its range."""
+    tree = scenario.validate(raw).model_dump()
+    values = {p.key: float(dotted.lookup(tree, p.key)) for p in space}
     inside = all(p.low <= values[p.key] <= p.high for p in space)
     return values if inside else None
 
@@ -260,39 +301,35 @@ def _distributions(space):
     return {p.key: optuna.distributions.FloatDistribution(p.low, p.high, log=p.log) for p in space}
 
 
-def _write_outputs(out, study, space, base_raw, assignments, labels, description):
-    """best.toml and trials.csv from the study so far; returns the best trial."""
+def _write_outputs(out, trials, the_plan):
+    """best.toml and trials.csv from the Optuna study's ``trials`` so far; returns the best
+    trial (None before the first completes)."""
     import optuna
 
     out = pathlib.Path(out)
-    complete = [t for t in study.get_trials() if t.state == optuna.trial.TrialState.COMPLETE]
+    complete = [t for t in trials if t.state == optuna.trial.TrialState.COMPLETE]
     if not complete:
         return None
     best = min(complete, key=lambda t: t.value)
-    raw = scenario.apply_assignments(base_raw, [*assignments, *_assignments(best.params)])
+    raw = scenario.apply_assignments(
+        the_plan.base_raw, [*the_plan.assignments, *_assignments(best.params)]
+    )
     raw["description"] = (
-        f"{description} [tuned: exo tune, trial {best.number}, value {best.value:.4g}]"
+        f"{the_plan.description} [tuned: exo tune, trial {best.number}, value {best.value:.4g}]"
     )
     scenario.validate(raw)
     files.write_text(out / "best.toml", tomli_w.dumps(raw))
-    columns = [
-        "trial",
-        "state",
-        "value",
-        *[p.key for p in space],
-        *[f"rms_deg[{label}]" for label in labels],
-    ]
-    with (
-        files.atomic_path(out / "trials.csv") as temporary,
-        open(temporary, "w", newline="") as handle,
-    ):
-        writer = csv.writer(handle)
-        writer.writerow(columns)
-        for t in study.get_trials():
-            rms = t.user_attrs.get("rms_deg", [""] * len(labels))
-            writer.writerow(
-                [t.number, t.state.name, t.value, *[t.params.get(p.key) for p in space], *rms]
-            )
+    keys = [p.key for p in the_plan.space]
+    rms_columns = [f"rms_deg[{label}]" for label in the_plan.tuning.labels]
+    rows = []
+    for t in trials:
+        rms = t.user_attrs.get("rms_deg", [""] * len(rms_columns))
+        rows.append(
+            {"trial": t.number, "state": t.state.name, "value": t.value}
+            | {key: t.params.get(key) for key in keys}
+            | dict(zip(rms_columns, rms, strict=True))
+        )
+    tables.write_table(rows, ["trial", "state", "value", *keys, *rms_columns], out / "trials.csv")
     return best
 
 
@@ -300,118 +337,113 @@ TUNE_OUTPUTS = ("best.toml", "trials.csv", "history.png", "comparison.png", "sum
                 "study.journal*")  # fmt: skip
 
 
-def run(name, trials, out, assignments=(), params=(), conditions=DEFAULT_CONDITIONS,
-        holdout=DEFAULT_HOLDOUT, weights=None, workers=None, dask=None, seed=0,
-        sampler="tpe", storage=None, resume=False, force=False, progress=True):  # fmt: skip
-    """Tune; returns the summary dict. See the module docstring."""
-    weights = {**DEFAULT_WEIGHTS, **(weights or {})}
-    base_raw = scenario.load_raw(name)
-    tuned_raw = scenario.apply_assignments(base_raw, list(assignments))
-    scenario.validate(tuned_raw)
-    space = search_space(params, tuned_raw)
-    raws, labels = condition_raws(base_raw, assignments, conditions)
-    holdout_raws, holdout_labels = (
-        condition_raws(base_raw, assignments, holdout) if holdout else ([], [])
-    )
-    description = scenario.validate(base_raw).description
+def run(study):
+    """Run the Study ``study``; returns the summary dict. See the module docstring."""
+    the_plan = plan(study)
     signature = {
-        "scenario": tuned_raw, "conditions": list(conditions), "search space": [
-            [p.key, p.low, p.high, p.log] for p in space], "objective": weights,
-        "sampler": sampler, "seed": seed,
+        "scenario": the_plan.tuned_raw, "conditions": list(study.conditions), "search space": [
+            [p.key, p.low, p.high, p.log] for p in the_plan.space], "objective": study.weights,
+        "sampler": study.sampler, "seed": study.seed,
     }  # fmt: skip
-    pool = DaskPool(dask) if dask else LocalPool(workers)
+    pool = DaskPool(study.dask) if study.dask else LocalPool(study.workers)
     try:
-        with files.claim(out, force, TUNE_OUTPUTS, keep=resume) as out:
+        with files.claim(study.out, study.force, TUNE_OUTPUTS, keep=study.resume) as out:
             from optuna.storages import JournalStorage
             from optuna.storages.journal import JournalFileBackend
 
             journal = out / "study.journal"
-            if resume and storage is None and not journal.is_file():
+            if study.resume and study.storage is None and not journal.is_file():
                 raise scenario.ScenarioError(f"--resume: '{out}' holds no study to continue")
-            url = storage or JournalStorage(JournalFileBackend(str(journal)))
-            study = _study(url, f"exo-tune-{name}", signature, resume, force)
-            return _optimise(
-                study, pool, trials, out, space, raws, labels, holdout_raws, holdout_labels,
-                weights, base_raw, assignments, description, seed, sampler, dask, progress,
-            )  # fmt: skip
+            url = study.storage or JournalStorage(JournalFileBackend(str(journal)))
+            stored = _study(url, f"exo-tune-{study.scenario}", signature, study.resume, study.force)
+            return _optimise(study, the_plan, stored, pool, out)
     finally:
         pool.close()
 
 
-def _optimise(study, pool, trials, out, space, raws, labels, holdout_raws, holdout_labels,
-              weights, base_raw, assignments, description, seed, sampler_name, dask,
-              progress):  # fmt: skip
+def _optimise(study, the_plan, stored, pool, out):
+    """Run the trials the Optuna study ``stored`` still lacks, then compare the best
+    against the defaults; writes every output and returns the summary."""
     import optuna
 
     complete = optuna.trial.TrialState.COMPLETE
-    done = len(study.get_trials(states=(complete,)))
-    defaults = _default_params(scenario.apply_assignments(base_raw, list(assignments)), space)
-    if defaults is not None and not study.trials:
-        study.enqueue_trial(defaults)
-    bar = _progress_bar(trials, done) if progress else None
-    distributions = _distributions(space)
+    defaults = _default_params(the_plan.tuned_raw, the_plan.space)
+    if defaults is not None and not stored.trials:
+        stored.enqueue_trial(defaults)
     started = time.perf_counter()
+    done, new = _ask_and_tell(study, the_plan, stored, pool, out)
+    elapsed = time.perf_counter() - started
+    best = _write_outputs(out, stored.get_trials(), the_plan)
+    if best is None:
+        raise scenario.ScenarioError("no trial of the study completed: every one failed")
+    from exo.tools import plots
+
+    values = [t.value for t in stored.get_trials(states=(complete,))]
+    plots.plot_history(values, out / "history.png")
+    summary, bars = _compare(pool, the_plan, study.weights, best, defaults)
+    plots.plot_comparison(bars, out / "comparison.png")
+    summary.update(
+        trials=done, new_trials=new, trials_per_second=new / elapsed if new else None,
+        best_params=best.params, seed=study.seed, sampler=study.sampler,
+        executor=f"dask {study.dask}" if study.dask else f"local, {pool.workers} workers",
+        weights=study.weights,
+    )  # fmt: skip
+    files.write_json(out / "summary.json", summary)
+    return summary
+
+
+def _ask_and_tell(study, the_plan, stored, pool, out):
+    """Ask, evaluate and tell trials one after another until ``study.trials`` completed,
+    the outputs rewritten after each; returns (trials completed, of them new)."""
+    import optuna
+
+    done = len(stored.get_trials(states=(optuna.trial.TrialState.COMPLETE,)))
     new = 0
+    bar = progress_bar(study.trials, done, unit="trial") if study.progress else None
+    distributions = _distributions(the_plan.space)
     try:
-        while done < trials:
-            study.sampler = sampler(sampler_name, seed, done)
-            trial = study.ask(distributions)
-            value, scores, failure = evaluate(pool, raws, weights, trial.params)
+        while done < study.trials:
+            stored.sampler = sampler(study.sampler, study.seed, done)
+            trial = stored.ask(distributions)
+            value, scores, failure = evaluate(
+                pool, the_plan.tuning.raws, study.weights, trial.params
+            )
             with files.together():  # the trial told and the outputs written
                 if failure is not None:
-                    study.tell(trial, state=optuna.trial.TrialState.FAIL)
+                    stored.tell(trial, state=optuna.trial.TrialState.FAIL)
                     print(f"exo: trial {trial.number} failed ({failure}); marked FAIL, not "
                           "given to the sampler", file=sys.stderr)  # fmt: skip
                     continue
                 trial.set_user_attr(
                     "rms_deg", [None if s is None else s["rms_error_deg"] for s in scores]
                 )
-                study.tell(trial, value)
+                stored.tell(trial, value)
                 done += 1
                 new += 1
-                _write_outputs(out, study, space, base_raw, assignments, labels, description)
+                _write_outputs(out, stored.get_trials(), the_plan)
             if bar is not None:
                 bar.update(1)
-                bar.set_postfix_str(f"best {study.best_value:.4g}")
+                bar.set_postfix_str(f"best {stored.best_value:.4g}")
     finally:
         if bar is not None:
             bar.close()
-    elapsed = time.perf_counter() - started
-    best = _write_outputs(out, study, space, base_raw, assignments, labels, description)
-    if best is None:
-        raise scenario.ScenarioError("no trial of the study completed: every one failed")
-    from exo.tools import plots
-
-    plots.plot_history([t.value for t in study.get_trials(states=(complete,))], out / "history.png")
-    summary = _compare(
-        pool, out, raws, labels, holdout_raws, holdout_labels, weights, best, defaults
-    )
-    summary.update(
-        trials=done, new_trials=new, trials_per_second=new / elapsed if new else None,
-        best_params=best.params, seed=seed, sampler=sampler_name,
-        executor=f"dask {dask}" if dask else f"local, {pool.workers} workers",
-        weights=weights,
-    )  # fmt: skip
-    files.write_json(out / "summary.json", summary)
-    return summary
+    return done, new
 
 
-def _compare(pool, out, raws, labels, holdout_raws, holdout_labels, weights, best, defaults):
-    """Default against tuned gains on the tuning and held-out conditions."""
-    from exo.tools import plots
-
+def _compare(pool, the_plan, weights, best, defaults):
+    """Default against tuned gains on the tuning and held-out conditions: (summary dict,
+    the bars of the comparison plot)."""
     result = {"best_value": best.value}
-    groups = [("tuning", raws, labels), ("holdout", holdout_raws, holdout_labels)]
     bars = {}
-    for group, group_raws, group_labels in groups:
-        if not group_raws:
+    for group, conditions in (("tuning", the_plan.tuning), ("holdout", the_plan.holdout)):
+        if not conditions.raws:
             continue
-        tuned = evaluate(pool, group_raws, weights, best.params)[1]
-        default = evaluate(pool, group_raws, weights, defaults or {})[1]
+        tuned = evaluate(pool, conditions.raws, weights, best.params)[1]
+        default = evaluate(pool, conditions.raws, weights, defaults or {})[1]
         tuned_rms = [_rms(s) for s in tuned]
         default_rms = [_rms(s) for s in default]
         result[group] = {
-            "conditions": group_labels,
+            "conditions": conditions.labels,
             "default_rms_deg": default_rms,
             "tuned_rms_deg": tuned_rms,
             "default_mean_rms_deg": _mean(default_rms),
@@ -420,9 +452,8 @@ def _compare(pool, out, raws, labels, holdout_raws, holdout_labels, weights, bes
             if _mean(default_rms)
             else None,
         }
-        bars[group] = (group_labels, default_rms, tuned_rms)
-    plots.plot_comparison(bars, pathlib.Path(out) / "comparison.png")
-    return result
+        bars[group] = (conditions.labels, default_rms, tuned_rms)
+    return result, bars
 
 
 def _rms(scores):
@@ -433,9 +464,3 @@ def _rms(scores):
 
 def _mean(values):
     return sum(values) / len(values) if values else math.nan
-
-
-def _progress_bar(total, done):
-    from tqdm import tqdm
-
-    return tqdm(total=total, initial=done, unit="trial", file=sys.stderr, dynamic_ncols=True)
