@@ -4,9 +4,9 @@ Runs ``hip-gait`` for ten strides (the nine after the ramp-in scored) at 0.5 and
 delay, with and without ``controller.learning.kind = stride``, on the leg the controller
 believes in, on a leg 20 % heavier, with the wearer's own hip torque (0.3 of the
 normative moment, which the controller does not know), and on the two-chamber servo (the
-controller keeping the paper's load-pressure model). Prints the RMS / max hip error and,
-for the last two strides, the share of the error learning leaves against iterative learning
-control's closed form f / (1 - (1 - f)(1 - gamma)).
+controller keeping the paper's load-pressure model). Prints, as a Markdown table, the RMS /
+max hip error and, for the last two strides, the share of the error learning leaves against
+iterative learning control's closed form f / (1 - (1 - f)(1 - gamma)).
 
 Usage: python scripts/learning_study.py [--set KEY=VALUE ...]
 """
@@ -16,6 +16,7 @@ import argparse
 import numpy as np
 
 from exo.sim import batch, scenario
+from exo.tools import tables
 
 DELAYS = (0.5, 1.5)
 CASES = {
@@ -54,14 +55,15 @@ def main():
     learning = scenarios[1].controller.learning
     predicted = learning.forgetting / (1 - (1 - learning.forgetting) * (1 - learning.gain))
     stride = scenarios[0].reference.stride_time
-    print(f"{'':24s} {'delay':>6s} {'without':>16s} {'with learning':>16s} {'left':>6s}")
+    lines = []
     for case in CASES:
         for delay in DELAYS:
             off, on = results[case, delay, "none"], results[case, delay, "stride"]
             left = last_strides_rms(on.rollout, stride) / last_strides_rms(off.rollout, stride)
             cells = [f"{r.metrics['rms_error_deg']:.3g} / {r.metrics['max_error_deg']:.3g}"
                      for r in (off, on)]  # fmt: skip
-            print(f"{case:24s} {delay:>6.1f} {cells[0]:>16s} {cells[1]:>16s} {left:>6.2f}")
+            lines.append([case, f"{delay:.1f}", *cells, f"{left:.2f}"])
+    print(tables.markdown(lines, ["", "delay (s)", "without", "with learning", "left"]))
     print(f"closed form, P = 1: {predicted:.3f} of a periodic error left "
           f"(gain {learning.gain}, forgetting {learning.forgetting})")  # fmt: skip
 

@@ -4,17 +4,16 @@ For the delays 0, 0.2, 0.5, 0.8, 1.0 and 1.5 s, runs ``hip-gait`` (five strides,
 after the ramp-in scored) with the observer-SMC and the nominal leg's load model, the same
 without it (the paper's fixed J), the uncompensated SMC, and the observer-SMC on a leg 20 %
 heavier and 20 % lighter than the controller believes. Prints RMS and max hip error in
-degrees, peak pressure and peak valve current, and writes the table as CSV.
+degrees, peak pressure and peak valve current as Markdown tables, and writes the table as CSV.
 
 Usage: python scripts/leg_study.py [--out DIR] [--set KEY=VALUE ...]
 """
 
 import argparse
-import csv
 import pathlib
 
 from exo.sim import metrics, scenario, simulation
-from exo.tools import files
+from exo.tools import tables
 
 DELAYS = (0.0, 0.2, 0.5, 0.8, 1.0, 1.5)
 CASES = {
@@ -44,28 +43,18 @@ def main():
             scores = metrics.compute(simulation.simulate(the_scenario), the_scenario)
             rows.append({"case": case, "delay_s": delay, **scores})
 
-    print(f"{'case':32s} " + " ".join(f"{d:>12.1f}" for d in DELAYS) + "   (RMS / max deg)")
-    for case in CASES:
-        cells = [
-            f"{r['rms_error_deg']:6.3f}/{r['max_error_deg']:<5.2f}" + ("!" if r["diverged"] else "")
-            for r in rows
-            if r["case"] == case
-        ]
-        print(f"{case:32s} " + " ".join(f"{c:>12s}" for c in cells))
-    print(f"{'':32s} peak pressure (MPa) / peak valve current (V)")
-    for case in CASES:
-        cells = [
-            f"{r['max_abs_pressure_pa'] / 1e6:4.2f}/{r['max_abs_valve_current']:<5.2f}"
-            for r in rows
-            if r["case"] == case
-        ]
-        print(f"{case:32s} " + " ".join(f"{c:>12s}" for c in cells))
+    def table(title, cell):
+        print(f"\n{title}\n")
+        cells = [[case, *(cell(r) for r in rows if r["case"] == case)] for case in CASES]
+        print(tables.markdown(cells, ["delay (s)", *(f"{d:.1f}" for d in DELAYS)]))
+
+    table("RMS / max hip error, deg (! diverged)", lambda r: (
+        f"{r['rms_error_deg']:.3f} / {r['max_error_deg']:.2f}" + "!" * r["diverged"]))  # fmt: skip
+    table("peak pressure (MPa) / peak valve current (V)", lambda r: (
+        f"{r['max_abs_pressure_pa'] / 1e6:.2f} / {r['max_abs_valve_current']:.2f}"))  # fmt: skip
 
     out = pathlib.Path(args.out) / "leg_study.csv"
-    with files.atomic_path(out) as temporary, open(temporary, "w") as handle:
-        writer = csv.DictWriter(handle, COLUMNS, extrasaction="ignore")
-        writer.writeheader()
-        writer.writerows(rows)
+    tables.write_table(rows, COLUMNS, out)
     print(f"wrote {out}")
 
 

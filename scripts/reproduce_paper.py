@@ -3,8 +3,8 @@
 For the delays 0.2, 0.5, 0.8, 1.0 and 1.5 s, runs the paper's proposal (``observer-smc``)
 and the uncompensated SMC on the late measurements (``smc``), on a 0.5 rad step and on a
 0.35 rad, 1 Hz sine; the true-state SMC (delay 0) is the baseline, and a mismatched plant
-(J doubled, bulk modulus -30 %) shows the observer's robustness. Prints the table and
-writes it as CSV with the figures that correspond to the paper's Figs. 2 to 7:
+(J doubled, bulk modulus -30 %) shows the observer's robustness. Prints the table (as
+Markdown) and writes it as CSV with the figures that correspond to the paper's Figs. 2 to 7:
 
     fig2_step_observer.png        step responses, observer-SMC, every delay
     fig3_step_uncompensated.png   step responses, SMC on the late measurements
@@ -17,11 +17,10 @@ Usage: python scripts/reproduce_paper.py [--out DIR]
 """
 
 import argparse
-import csv
 import pathlib
 
 from exo.sim import metrics, scenario, simulation
-from exo.tools import files, plots
+from exo.tools import plots, tables
 
 DELAYS = (0.2, 0.5, 0.8, 1.0, 1.5)
 REFERENCES = {
@@ -88,17 +87,12 @@ def main():
                     {"reference": reference, "controller": case, "delay_s": delay, **scores}
                 )
 
-    widths = (9, 30, 8, 14, 14, 10, 12, 12, 9)
-    print("  ".join(name[:w].ljust(w) for name, w in zip(COLUMNS, widths, strict=True)))
-    for row in rows:
-        cells = [row["reference"], row["controller"], fmt(row["delay_s"])]
-        cells += [fmt(row.get(name)) for name in COLUMNS[3:]]
-        print("  ".join(c.ljust(w) for c, w in zip(cells, widths, strict=True)))
-
-    with files.atomic_path(out / "paper_study.csv") as temporary, open(temporary, "w") as handle:
-        writer = csv.DictWriter(handle, COLUMNS, extrasaction="ignore")
-        writer.writeheader()
-        writer.writerows(rows)
+    cells = [
+        [row["reference"], row["controller"], *(fmt(row.get(name)) for name in COLUMNS[2:])]
+        for row in rows
+    ]
+    print(tables.markdown(cells, list(COLUMNS)))
+    tables.write_table(rows, COLUMNS, out / "paper_study.csv")
 
     def labelled(reference, case):
         return [(f"delay {d} s", rollouts[reference, case, d]) for d in DELAYS]

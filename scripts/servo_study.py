@@ -1,7 +1,7 @@
 """The servo models on the gait: two-chamber against the paper's, seal friction, and the
 integration's convergence.
 
-Prints three tables (RMS / max hip error, deg, strides after the first):
+Prints three Markdown tables (RMS / max hip error, deg, strides after the first):
 
 1. hip-gait with the paper's load-pressure servo and with the two-chamber one, at delays
    0.5 and 1.5 s (the controller keeps the paper's model in both);
@@ -18,6 +18,7 @@ import argparse
 import numpy as np
 
 from exo.sim import metrics, scenario, simulation
+from exo.tools import tables
 
 REVERSAL_WINDOW = 0.05  # s either side of a reference velocity reversal
 FINE = ["timestep=1e-5", "controller.period=1e-4"]
@@ -52,7 +53,8 @@ def main():
     parser.add_argument("--set", dest="assignments", action="append", default=[])
     base = parser.parse_args().assignments
 
-    print("1. servo models (RMS / max deg; the controller keeps the paper's model)")
+    print("1. servo models (RMS / max deg; the controller keeps the paper's model)\n")
+    lines = []
     for model in ("load-pressure", "two-chamber"):
         cells = []
         for delay in (0.5, 1.5):
@@ -60,31 +62,36 @@ def main():
                 [*base, f"plant.hydraulics.model={model}",
                  "controller.nominal.hydraulics.model=load-pressure", f"sensor.delay={delay}"]
             )  # fmt: skip
-            cells.append(f"delay {delay} s: {cell(scores)}")
-        print(f"   {model:14s} " + "   ".join(cells))
+            cells.append(cell(scores))
+        lines.append([model, *cells])
+    print(tables.markdown(lines, ["servo", "delay 0.5 s", "delay 1.5 s"]))
 
-    print("2. seal friction (RMS / max deg: all scored strides; within 50 ms of reversals)")
+    print("\n2. seal friction (RMS / max deg: all scored strides; within 50 ms of reversals)\n")
+    lines = []
     for friction in (0.0, 100.0, 300.0):
         the_scenario, rollout, scores = run(
             [*base, f"plant.hydraulics.coulomb_friction={friction}"]
         )
         rms, peak = reversal_error(the_scenario, rollout)
         torque = friction * the_scenario.plant.hydraulics.radius
-        print(f"   {friction:5.0f} N ({torque:4.1f} N m): {cell(scores)};   "
-              f"reversals {rms:.3f} / {peak:.3f}")  # fmt: skip
+        reversals = f"{rms:.3f} / {peak:.3f}"
+        lines.append([f"{friction:.0f} N ({torque:.1f} N m)", cell(scores), reversals])
+    print(tables.markdown(lines, ["friction", "all", "at reversals"]))
 
-    print("3. convergence: dt 1e-4 s against a 1e-5 s plant, controller at 1e-4 s (RMS deg)")
+    print("\n3. convergence: dt 1e-4 s against a 1e-5 s plant, controller at 1e-4 s (RMS deg)\n")
     cases = (
         ("observer-SMC, delay 0.5 s", []),
         ("SMC on the true state", ["controller.kind=smc", "sensor.delay=0"]),
     )
+    lines = []
     for label, case in cases:
         for leg in (1.0, 1.2, 0.8):
             settings = [*base, *case, f"plant.leg_mass_scale={leg}"]
             default = run(settings)[2]["rms_error_deg"]
             fine = run([*settings, *FINE])[2]["rms_error_deg"]
-            print(f"   {label:26s} leg x{leg}: {default:.4f} vs {fine:.4f} "
-                  f"({100 * (default / fine - 1):+.1f} %)")  # fmt: skip
+            lines.append([label, f"x{leg}", f"{default:.4f}", f"{fine:.4f}",
+                          f"{100 * (default / fine - 1):+.1f} %"])  # fmt: skip
+    print(tables.markdown(lines, ["controller", "leg", "dt 1e-4 s", "dt 1e-5 s", "difference"]))
 
 
 if __name__ == "__main__":

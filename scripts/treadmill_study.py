@@ -3,26 +3,25 @@
 For the delays 0, 0.5, 1.0 and 1.5 s, runs ``treadmill-walk`` (fourteen strides, the last
 four scored) with its own controller (the SMC, fed the measurements as they arrive: at
 delay 0 the scenario itself), and with the observer-SMC with and without the load model
-and with stride learning (the scenario's sliding surface in each). Prints each row's RMS /
-max hip error (both hips together), the stance fractions, the peak vertical ground
-reaction and the mean one against the weight the harness leaves to the feet; writes the
-table as CSV and the learning's RMS error stride by stride as a figure. Then the belt's
-speed: the mean fore-aft ground reaction (what the trainer's guide holds) and the errors
-of the SMC at delay 0 and of the observer-SMC at 0.5 s, from 1.28 m/s to past the
-kinematic match.
+and with stride learning (the scenario's sliding surface in each). Prints, as Markdown
+tables, each row's RMS / max hip error (both hips together), the stance fractions, the
+peak vertical ground reaction and the mean one against the weight the harness leaves to
+the feet; writes the table as CSV and the learning's RMS error stride by stride as a
+figure. Then the belt's speed: the mean fore-aft ground reaction (what the trainer's guide
+holds) and the errors of the SMC at delay 0 and of the observer-SMC at 0.5 s, from 1.28
+m/s to past the kinematic match.
 
 Usage: python scripts/treadmill_study.py [--out DIR] [--figure PNG] [--set KEY=VALUE ...]
 """
 
 import argparse
-import csv
 import pathlib
 
 import numpy as np
 
 from exo.sim import batch, scenario
 from exo.sim.domains import treadmill
-from exo.tools import files, plots
+from exo.tools import plots, tables
 
 DELAYS = (0.0, 0.5, 1.0, 1.5)
 OBSERVER = ["controller.kind=observer-smc"]
@@ -84,12 +83,11 @@ def main():
             strides[label] = (list(range(1, len(values) + 1)), values)
 
     def table(title, cell):
-        print(f"{'':32s} " + " ".join(f"{d:>14.1f}" for d in DELAYS) + f"   ({title})")
-        for case in CASES:
-            cells = [cell(r) for r in rows if r["case"] == case]
-            print(f"{case:32s} " + " ".join(f"{c:>14s}" for c in cells))
+        print(f"\n{title}\n")
+        cells = [[case, *(cell(r) for r in rows if r["case"] == case)] for case in CASES]
+        print(tables.markdown(cells, ["delay (s)", *(f"{d:.1f}" for d in DELAYS)]))
 
-    table("RMS / max hip error, deg", lambda r: (
+    table("RMS / max hip error, deg (! diverged)", lambda r: (
         f"{r['rms_error_deg']:.3g} / {r['max_error_deg']:.3g}" + "!" * r["diverged"]))  # fmt: skip
     table("RMS left / right, deg", lambda r: (
         f"{r['rms_error_deg_left']:.3g} / {r['rms_error_deg_right']:.3g}"))  # fmt: skip
@@ -99,10 +97,7 @@ def main():
         f"{r['peak_grf_n']:.0f} / {r['weight_carried_ratio']:.3f}"))  # fmt: skip
 
     out = pathlib.Path(args.out) / "treadmill_study.csv"
-    with files.atomic_path(out) as temporary, open(temporary, "w") as handle:
-        writer = csv.DictWriter(handle, COLUMNS, extrasaction="ignore")
-        writer.writeheader()
-        writer.writerows(rows)
+    tables.write_table(rows, COLUMNS, out)
     print(f"wrote {out}")
     plots.plot_error_vs(
         strides, args.figure, "treadmill-walk, observer-SMC: RMS error of both hips per stride",
@@ -122,17 +117,16 @@ def main():
         for v in speeds
     ]
     outcomes = iter(batch.run_batch(belt))
-    print(f"\nbelt speed (m/s; the kinematic match: {matched:.4f})")
-    print(f"{'':32s} " + " ".join(f"{v:>10.4g}" for v in speeds))
+    print(f"\nbelt speed (m/s; the kinematic match: {matched:.4f})\n")
+    lines = []
     for name in conditions:
         measured = [next(outcomes).metrics for _ in speeds]
         if name.startswith("smc"):
-            print(f"{'mean fore-aft GRF, N':32s} "
-                  + " ".join(f"{m['mean_fore_aft_grf_n']:>10.1f}" for m in measured))  # fmt: skip
-        print(
-            f"{'RMS deg: ' + name:32s} "
-            + " ".join(f"{m['rms_error_deg']:>10.3g}" for m in measured)
-        )
+            lines.append(
+                ["mean fore-aft GRF, N", *(f"{m['mean_fore_aft_grf_n']:.1f}" for m in measured)]
+            )
+        lines.append([f"RMS deg: {name}", *(f"{m['rms_error_deg']:.3g}" for m in measured)])
+    print(tables.markdown(lines, ["belt speed (m/s)", *(f"{v:.4g}" for v in speeds)]))
 
 
 if __name__ == "__main__":

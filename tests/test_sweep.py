@@ -83,3 +83,37 @@ def test_interrupting_a_sweep_keeps_every_finished_run(tmp_path):
     for row in kept:
         assert row["status"] == "ok"
         assert (out / "runs" / row["run"] / "metrics.json").is_file()
+
+
+def test_the_progress_bar_draws_on_a_terminal_and_prints_nothing_elsewhere(tmp_path, monkeypatch):
+    import fcntl
+    import pty
+    import struct
+    import termios
+
+    from exo.tools import progress
+
+    def count_to_three(stderr):
+        monkeypatch.setattr(sys, "stderr", stderr)
+        bar = progress.bar(3, 1, unit="run")
+        bar.update(2)
+        bar.close()
+
+    with open(tmp_path / "stderr.txt", "w") as handle:
+        count_to_three(handle)
+    assert (tmp_path / "stderr.txt").read_text() == ""
+    leader, follower = pty.openpty()
+    fcntl.ioctl(follower, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 80, 0, 0))  # 80 columns
+    with os.fdopen(follower, "w") as terminal:
+        count_to_three(terminal)
+    drawn = b""
+    while True:
+        try:
+            chunk = os.read(leader, 65536)
+        except OSError:  # the terminal closed and read to its end
+            break
+        if not chunk:
+            break
+        drawn += chunk
+    os.close(leader)
+    assert "3/3" in drawn.decode()

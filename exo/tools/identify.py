@@ -19,6 +19,10 @@ The 95 % intervals come from the Jacobian at the fit, each signal weighted by it
 residual variance: cov = (sum_c J_c^T J_c / s_c^2)^-1. A direction the log does not
 excite (a singular value below SINGULAR of the largest) makes its keys unidentifiable:
 no interval, a warning, and the scenario's own value kept in identified.toml.
+
+In order: the log (``read_log``), the keys (``parse_parameters``), the replay (``Replay``),
+the fit (``Problem``, ``fit``), the uncertainty (``covariance``, ``intervals``), and the
+report (``identify``'s summary, ``write``).
 """
 
 import csv
