@@ -35,6 +35,11 @@ def test_a_markdown_table_has_a_header_a_rule_and_a_line_per_row():
                      ["smc", "71 / 135"]]  # fmt: skip
 
 
+def test_an_empty_cell_is_one_space_as_in_the_readme():
+    header = tables.markdown([["smc", "1"]], ["", "delay 0.5 s"]).splitlines()[0]
+    assert header == "| | delay 0.5 s |"
+
+
 def test_a_row_of_the_wrong_width_is_refused():
     with pytest.raises(ValueError, match="a row of 1 cells under a header of 2"):
         tables.markdown([["only one"]], ["a", "b"])

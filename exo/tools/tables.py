@@ -20,4 +20,6 @@ def markdown(rows, header):
     for cells in lines:
         if len(cells) != len(header):
             raise ValueError(f"a row of {len(cells)} cells under a header of {len(header)}")
-    return "\n".join("| " + " | ".join(str(cell) for cell in cells) + " |" for cells in lines)
+    return "\n".join(
+        "|" + "|".join(f" {cell} " if str(cell) else " " for cell in cells) + "|" for cells in lines
+    )
