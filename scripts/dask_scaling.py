@@ -17,17 +17,21 @@ from exo.tools import tune
 CONDITIONS = ("sensor.delay=0.2,0.8,1.5", "plant.leg_mass_scale=0.8,1.2")
 
 
+def study(trials, out, address):
+    """The study of this measurement: hip-gait, CONDITIONS a trial, on the scheduler at
+    ``address``."""
+    return tune.Study("hip-gait", trials, out, conditions=CONDITIONS, holdout=(), dask=address,
+                      progress=False)  # fmt: skip
+
+
 def trials_per_second(workers, trials):
     with LocalCluster(
         n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
         dashboard_address=None,
     ) as cluster, tempfile.TemporaryDirectory() as folder:  # fmt: skip
         # one warm-up trial loads the compiled loop on every worker
-        for count, name in ((1, "warm"), (trials, "study")):
-            summary = tune.run(
-                tune.Study("hip-gait", count, f"{folder}/{name}", conditions=CONDITIONS,
-                           holdout=(), dask=cluster.scheduler_address, progress=False)
-            )  # fmt: skip
+        tune.run(study(1, f"{folder}/warm", cluster.scheduler_address))
+        summary = tune.run(study(trials, f"{folder}/study", cluster.scheduler_address))
         return summary["trials_per_second"]
 
 
