@@ -27,9 +27,9 @@ class Nominal(NamedTuple):
 
     servo: ServoModel  # the servo it believes in
     load: LoadModel  # the leg (or fixed inertia) it believes in
-    timestep: float  # s, the control period
+    control_period: float  # s
     delay: float  # s, the transport delay of the measurements
-    period: float = 0.0  # s, the reference's stride (0: not periodic)
+    stride_time: float = 0.0  # s, the reference's stride (0: not periodic)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -46,7 +46,7 @@ class ObserverState(NamedTuple):
 
 def gains(settings, nominal):
     """ObserverSmcGains from the controller settings and the Nominal model."""
-    observer_gains = observer.observer_gains(settings.observer, nominal.timestep)
+    observer_gains = observer.observer_gains(settings.observer, nominal.control_period)
     believed_delay = 0.5 * (observer_gains.delay_1 + observer_gains.delay_2)
     return ObserverSmcGains(
         servo=nominal.servo,
@@ -54,7 +54,7 @@ def gains(settings, nominal):
         sliding_mode=sliding_mode_gains(settings.smc, nominal.servo),
         observer=observer_gains,
         learning=learning.learning_gains(
-            settings.learning, nominal.period, believed_delay, nominal.timestep
+            settings.learning, nominal.stride_time, believed_delay, nominal.control_period
         ),
     )
 

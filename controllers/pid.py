@@ -70,7 +70,7 @@ def gains(settings, nominal):
         kd=pid.kd,
         velocity_feedforward=pid.velocity_feedforward,
         max_valve_current=nominal.servo.max_valve_current,
-        timestep=nominal.timestep,
+        timestep=nominal.control_period,
     )
 
 

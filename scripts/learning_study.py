@@ -23,8 +23,8 @@ CASES = {
     "leg 20 % heavier": ["plant.leg_mass_scale=1.2"],
     "wearer's torque 0.3": ["wearer.hip_torque_fraction=0.3"],
     "two-chamber servo": [
-        "plant.hydraulics.model=two-chamber",
-        "controller.nominal.hydraulics.model=load-pressure",
+        "plant.hydraulics.servo_model=two-chamber",
+        "controller.nominal.hydraulics.servo_model=load-pressure",
     ],
 }
 

@@ -20,7 +20,7 @@ import numpy as np
 from exo.sim import metrics, scenario, simulation
 
 REVERSAL_WINDOW = 0.05  # s either side of a reference velocity reversal
-FINE = ["timestep=1e-5", "controller.period=1e-4"]
+FINE = ["timestep=1e-5", "controller.control_period=1e-4"]
 
 
 def run(assignments):
@@ -57,8 +57,8 @@ def main():
         cells = []
         for delay in (0.5, 1.5):
             _, _, scores = run(
-                [*base, f"plant.hydraulics.model={model}",
-                 "controller.nominal.hydraulics.model=load-pressure", f"sensor.delay={delay}"]
+                [*base, f"plant.hydraulics.servo_model={model}",
+                 "controller.nominal.hydraulics.servo_model=load-pressure", f"sensor.delay={delay}"]
             )  # fmt: skip
             cells.append(f"delay {delay} s: {cell(scores)}")
         print(f"   {model:14s} " + "   ".join(cells))

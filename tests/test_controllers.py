@@ -15,7 +15,7 @@ from exo.physics.hydraulics import HydraulicParameters
 
 INERTIA = 0.06
 HYDRAULICS = HydraulicParameters(max_valve_current=1e3)  # no saturation in these checks
-MODEL = HYDRAULICS.servo_model()
+MODEL = HYDRAULICS.servo_coefficients()
 GAINS = SlidingModeGains(1600.0, 80.0, 150.0, 200.0, 2.0, SATURATION, 1e5)
 
 
@@ -69,7 +69,7 @@ def test_smc_enforces_the_reaching_law(seed):
 
 
 def test_smc_current_respects_the_valve_limit():
-    limited = HydraulicParameters(max_valve_current=2.0).servo_model()
+    limited = HydraulicParameters(max_valve_current=2.0).servo_coefficients()
     current = sliding_mode_current(
         100.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, INERTIA, 0, 0, limited, GAINS
     )

@@ -52,7 +52,7 @@ def test_domains_and_the_model_key_match():
     assert schema_kinds(scenario.Scenario, "model") == set(DOMAINS)
     for name, domain in DOMAINS.items():
         assert domain.NAME == name
-        the_scenario = scenario.load("hip-gait", [f"model={name}"])
+        the_scenario = scenario.load("hip-gait", [f"domain={name}"])
         model = plant.plant_model(the_scenario)
         columns, units = parts.columns(domain.model_parts(the_scenario))
         assert (

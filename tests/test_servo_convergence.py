@@ -114,7 +114,7 @@ def test_ten_volt_sine_matches_a_tight_ode(spool_time_constant):
 def test_two_chamber_sine_matches_its_ode(spool_time_constant):
     # from 0.9 rad: the retraction is faster, the rotor drifts back and the chambers stay full
     the_scenario = bench(
-        2.0, 2.0, "plant.hydraulics.model=two-chamber", "plant.initial_angle=0.9",
+        2.0, 2.0, "plant.hydraulics.servo_model=two-chamber", "plant.initial_angle=0.9",
         f"plant.hydraulics.spool_time_constant={spool_time_constant}",
     )  # fmt: skip
     h = the_scenario.plant.hydraulics
@@ -136,7 +136,7 @@ def test_two_chamber_sine_matches_its_ode(spool_time_constant):
 def test_a_locked_rotor_at_full_opening_settles_within_the_supply(model, volts):
     the_scenario = bench(
         0.0, 0.0, "controller.current.kind=constant", f"controller.current.offset={volts}",
-        "plant.inertia=1e6", f"plant.hydraulics.model={model}", "duration=0.2",
+        "plant.inertia=1e6", f"plant.hydraulics.servo_model={model}", "duration=0.2",
     )  # fmt: skip
     h = the_scenario.plant.hydraulics
     rollout = simulation.simulate(the_scenario, backend="python")
@@ -218,5 +218,5 @@ def test_gait_errors_agree_with_a_plant_whose_hydraulics_are_substepped(leg, mon
 def test_true_state_gait_errors_agree_with_a_ten_times_finer_plant(leg):
     """With the controller still at 10 kHz, the plant at 1e-5 s: the multibody converged."""
     case = [f"plant.leg_mass_scale={leg}", "controller.kind=smc", "sensor.delay=0"]
-    fine = gait_rms([*case, "timestep=1e-5", "controller.period=1e-4"])
+    fine = gait_rms([*case, "timestep=1e-5", "controller.control_period=1e-4"])
     assert gait_rms(case) == pytest.approx(fine, rel=0.03)

@@ -61,7 +61,7 @@ def parameters(hydraulics, timestep):
     """The user-data row of an actuator with ``hydraulics``, stepped every ``timestep`` (s)."""
     tau = hydraulics.spool_time_constant
     values = {
-        "model": MODELS[hydraulics.model],
+        "model": MODELS[hydraulics.servo_model],
         "timestep": timestep,
         "spool_decay": math.exp(-timestep / tau) if tau > 0 else 0.0,
         "valve_gain": hydraulics.valve_gain,
@@ -86,7 +86,7 @@ def parameters(hydraulics, timestep):
 def configure(spec, actuator, hydraulics):
     """Write ``hydraulics`` into an MjSpec actuator of ``spec`` (before compiling)."""
     spec.nuser_actuator = NUSER
-    states = 1 if hydraulics.model == "load-pressure" else 2
+    states = 1 if hydraulics.servo_model == "load-pressure" else 2
     actuator.dyntype = mujoco.mjtDyn.mjDYN_USER
     actuator.gaintype = mujoco.mjtGain.mjGAIN_FIXED
     actuator.biastype = mujoco.mjtBias.mjBIAS_NONE

@@ -58,7 +58,7 @@ class HydraulicParameters(Settings):
     spool_time_constant: float = Field(
         0.0, ge=0, description="first-order spool lag (tau_v), s; 0 = none, as in the paper"
     )
-    model: Literal["load-pressure", "two-chamber"] = Field(
+    servo_model: Literal["load-pressure", "two-chamber"] = Field(
         "load-pressure",
         description="load-pressure: the paper's P_L model; two-chamber: chamber pressures "
         "P1, P2 with a laminar-turbulent orifice, cavitation and relief",
@@ -143,14 +143,14 @@ class HydraulicParameters(Settings):
     def min_pressure(self):
         """The lowest load pressure (chamber 1 empty, chamber 2 at supply, or at relief in
         the two-chamber model), Pa."""
-        if self.model == "two-chamber":
+        if self.servo_model == "two-chamber":
             return -self.eta * self.relief
         return -self.eta * self.supply_pressure
 
     @property
     def max_pressure(self):
         """The highest load pressure: the supply (the relief in the two-chamber model), Pa."""
-        return self.relief if self.model == "two-chamber" else self.supply_pressure
+        return self.relief if self.servo_model == "two-chamber" else self.supply_pressure
 
     @property
     def peak_torque(self):
@@ -169,7 +169,7 @@ class HydraulicParameters(Settings):
         """Hydraulic natural frequency sqrt(phi2*psi1) of the linearised servo, rad/s."""
         return math.sqrt(self.phi2(inertia) * self.psi1)
 
-    def servo_model(self):
+    def servo_coefficients(self):
         """The servo coefficients a controller assumes for these hydraulics."""
         return ServoModel(
             damping=self.damping,

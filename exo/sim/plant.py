@@ -22,7 +22,7 @@ CONTROL_SIDE = {"description", "duration", "log_rate", "seed", "backend", "refer
 
 def domain(scenario):
     """The domain module of a scenario."""
-    return DOMAINS[scenario.model]
+    return DOMAINS[scenario.domain]
 
 
 def _physics(scenario):
@@ -58,15 +58,15 @@ def nominal(scenario):
         mode="json", include={"nominal", "load_model"}
     )
     loads = _nominal_loads(json.dumps(tree, sort_keys=True))
-    servo = scenario.nominal_hydraulics().servo_model()
+    servo = scenario.nominal_hydraulics().servo_coefficients()
     periodic = scenario.reference.kind in PERIODIC_KINDS
     return tuple(
         Nominal(
             servo=servo,
             load=load,
-            timestep=scenario.controller.period,
+            control_period=scenario.controller.control_period,
             delay=scenario.sensor.delay,
-            period=scenario.reference.stride_time if periodic else 0.0,
+            stride_time=scenario.reference.stride_time if periodic else 0.0,
         )  # fmt: skip
         for load in loads
     )

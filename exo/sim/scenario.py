@@ -1,6 +1,6 @@
 """Scenarios: what to simulate, as a TOML file validated against a typed schema.
 
-A scenario names the domain (``model``), the plant, the sensors, the reference and the
+A scenario names the domain (``domain``), the plant, the sensors, the reference and the
 controller. Keys that are left out take the defaults below; keys that default from others
 (the controller's nominal model from the plant, the observer's delays and gain from the
 sensor's delay, the scoring start from the reference) are *derived* when the scenario is
@@ -248,12 +248,12 @@ class Scenario(_Section):
             setattr(section, name, value)
             derived[f"{path}.{name}"] = value
 
-        if self.controller.period is None:
+        if self.controller.control_period is None:
             fill(self.controller, "controller", "period", self.timestep)
-        steps = self.controller.period / self.timestep
+        steps = self.controller.control_period / self.timestep
         if abs(steps - round(steps)) > 1e-6 * steps or round(steps) < 1:
             raise ValueError(
-                f"controller.period = {self.controller.period} s must be a whole number of "
+                f"controller.control_period = {self.controller.control_period} s must be a whole number of "
                 f"timesteps ({self.timestep} s)"
             )
         nominal = self.controller.nominal

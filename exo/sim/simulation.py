@@ -88,7 +88,7 @@ def loop_config(scenario, model, controllers=None):
         reference=domain.reference(scenario),
         layout=parts.layout(model, domain.model_parts(scenario), domain.wearer_gain(scenario)),
         timestep=scenario.timestep,
-        control_every=round(scenario.controller.period / scenario.timestep),
+        control_every=round(scenario.controller.control_period / scenario.timestep),
         log_every=log_every(scenario),
         divergence_angle=scenario.metrics.divergence_angle,
     )
@@ -161,7 +161,7 @@ class ClosedLoop:
         self.cfg = loop_config(scenario, self.model, controllers)
         self.columns, self.units = parts.columns(
             plant.domain(scenario).model_parts(scenario),
-            scenario.plant.hydraulics.model == "two-chamber",
+            scenario.plant.hydraulics.servo_model == "two-chamber",
         )
         self.steps = int(round(scenario.duration / scenario.timestep))
         self.rows = self.steps // self.cfg.log_every + 1

@@ -100,12 +100,12 @@ def measure(repeats=5, steps=100_000, workers=None, rollouts=None, name="hip-gai
         return scenario.load(name, [*assignments, *more])
 
     run = variant(f"duration={steps * dt}")
-    two_chamber = variant(f"duration={steps * dt}", "plant.hydraulics.model=two-chamber")
+    two_chamber = variant(f"duration={steps * dt}", "plant.hydraulics.servo_model=two-chamber")
     python_run = variant(f"duration={min(steps, 20_000) * dt}")
     bare_model = _bare_model(run)
     hydraulic_model = plant.plant_model(run)
     for servo in ("load-pressure", "two-chamber"):  # compile (or load) the loops untimed
-        simulation.simulate(variant("duration=0.01", f"plant.hydraulics.model={servo}"))
+        simulation.simulate(variant("duration=0.01", f"plant.hydraulics.servo_model={servo}"))
     rates = {key: [] for key in ("bare", "hydraulic", "python", "native", "two_chamber")}
     for repeat in range(repeats):
         rates["bare"].append(c_steps_per_second(bare_model, steps))

@@ -173,7 +173,7 @@ class Replay:
         model = plant.plant_model(base)
         cfg = simulation.loop_config(base, model)
         if cfg.layout.hips != 1:
-            raise LogError(f"exo identify needs a one-hip domain; {base.model} has "
+            raise LogError(f"exo identify needs a one-hip domain; {base.domain} has "
                            f"{cfg.layout.hips}")  # fmt: skip
         self.steps = int(math.floor(log.t[-1] / self.timestep + 1e-9)) + 1
         self.grid = np.arange(self.steps) * self.timestep

@@ -8,7 +8,7 @@ columns pose which joints in a video (``POSED_JOINTS``) and moves what else a vi
 moving (``animate``). Optionally: the scenario sections its plant reads beyond the
 physical ones (``PLANT_READS``, for the plant's cache key), metrics of its own
 (``scores``) and the offsets of logged values that pose joints (``pose_offsets``).
-``DOMAINS`` is the one place the domains are listed; a scenario's ``model`` key names one.
+``DOMAINS`` is the one place the domains are listed; a scenario's ``domain`` key names one.
 """
 
 from exo.sim.domains import bench, hip_exo, treadmill
