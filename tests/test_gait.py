@@ -114,5 +114,5 @@ def test_the_default_stride_is_the_datas_cadence():
 
     header = gait.DATA.read_text().split("percent_gait")[0]
     cadence = float(re.search(r"Cadence ([0-9.]+)", header).group(1))  # strides per second
-    assert references.ReferenceSettings().stride_time == pytest.approx(1 / cadence, abs=1e-3)
+    assert references.GaitSettings().stride_time == pytest.approx(1 / cadence, abs=1e-3)
     assert scenario.load("hip-gait").reference.stride_time == pytest.approx(1 / cadence, abs=1e-3)

@@ -38,7 +38,10 @@ def test_every_controller_runs_from_its_settings(kind):
 
 
 def test_reference_kinds_and_implementations_match():
-    kinds = schema_kinds(references.ReferenceSettings, "kind")
+    kinds = set().union(
+        *(schema_kinds(model, "kind") for model in references.REFERENCE_SETTINGS.values())
+    )
+    assert kinds == set(references.REFERENCE_SETTINGS)
     assert kinds == set(SIGNAL_KINDS) | set(references.PERIODIC_KINDS)
     for kind in kinds:
         the_scenario = scenario.load("hip-gait", [f"reference.kind={kind}"])
@@ -48,8 +51,8 @@ def test_reference_kinds_and_implementations_match():
         assert len(hip) == 4 and len(pose) == 6 and np.isfinite(hip).all()
 
 
-def test_domains_and_the_model_key_match():
-    assert schema_kinds(scenario.Scenario, "model") == set(DOMAINS)
+def test_domains_and_the_domain_key_match():
+    assert schema_kinds(scenario.Scenario, "domain") == set(DOMAINS)
     for name, domain in DOMAINS.items():
         assert domain.NAME == name
         the_scenario = scenario.load("hip-gait", [f"domain={name}"])

@@ -112,7 +112,7 @@ def run_batch(scenarios, workers=None, backend="auto", keep_rollouts=False, on_r
             future = executor.submit(run_one, item, "native", keep_rollouts, stop)
         else:
             future = executor.submit(
-                _run_in_process, item.model_dump(mode="json", exclude_none=True), backend,
+                _run_in_process, scenario_module.to_raw(item, derived=True), backend,
                 keep_rollouts,
             )  # fmt: skip
         pending[future] = (index, item)

@@ -8,6 +8,13 @@ loaded. A saved scenario (``to_toml``) leaves the derived keys out, so that load
 an override derives them again from the overridden keys; ``exo show SCENARIO`` prints the
 scenario with its derived values as comments.
 
+A key acts only where it applies: the reference's keys are those of its ``kind`` (a tagged
+union), a domain's own keys (its module's ``SECTIONS``) only on that domain, a controller's
+sections (its ``sections``) only under that ``controller.kind``. A key set where it would
+change nothing is refused; the defaults of the sections that do not apply are not used, and
+a saved scenario leaves them out. Keys under their former names (``RENAMED``) still load,
+with a notice in :attr:`Scenario.warnings`.
+
 Errors are :class:`ScenarioError` with one line that names the key and the allowed range.
 """
 
@@ -29,13 +36,33 @@ from pydantic import (
 )  # fmt: skip
 
 from exo.controllers import registry
+from exo.core import dotted
 from exo.core.settings import Settings
 from exo.physics.hydraulics import HydraulicParameters
 from exo.sim.domains import DOMAINS
-from exo.sim.references import PERIODIC_KINDS, ReferenceSettings
+from exo.sim.references import (
+    PERIODIC_KINDS,
+    REFERENCE_SETTINGS,
+    ReferenceSettings,
+    StepSettings,
+)  # fmt: skip
 
 BUILTIN_DIR = importlib.resources.files("exo") / "scenarios"
 MAX_TRACE_ROWS = 1e7  # about 1.3 GB of a single hip's trace in memory
+RENAMED = {
+    "model": "domain",
+    "plant.hydraulics.model": "plant.hydraulics.servo_model",
+    "controller.nominal.hydraulics.model": "controller.nominal.hydraulics.servo_model",
+    "controller.period": "controller.control_period",
+}  # former key: its name now
+# the hydraulics a controller's ServoModel is computed from (``servo_coefficients``); the
+# others (the two-chamber model's, the spool's, the seals') no controller models yet
+SERVO_MODEL_READS = (
+    "area_1", "area_2", "radius", "viscous_friction", "bulk_modulus", "volume_1", "volume_2",
+    "leakage", "supply_pressure", "density", "discharge_coefficient", "area_gradient",
+    "valve_gain", "max_valve_current",
+)  # fmt: skip
+TWO_CHAMBER_KEYS = ("tank_pressure", "laminar_pressure", "relief_pressure")  # of plant.hydraulics
 
 
 class ScenarioError(ValueError):
@@ -89,8 +116,12 @@ class WearerSettings(_Section):
     hip_torque_fraction: float = Field(
         0.0, ge=0, le=2, description="the wearer's hip torque as a fraction of the normative moment"
     )
-    knee_stiffness: float = Field(1e4, gt=0, le=1e6, description="knee servo stiffness, N m/rad")
-    ankle_stiffness: float = Field(2e3, gt=0, le=1e6, description="ankle servo stiffness, N m/rad")
+    knee_stiffness: float = Field(
+        1e4, gt=0, le=1e6, description="stiffness of the wearer's knee position control, N m/rad"
+    )
+    ankle_stiffness: float = Field(
+        2e3, gt=0, le=1e6, description="stiffness of the wearer's ankle position control, N m/rad"
+    )
     body_weight_support: float = Field(
         0.3, ge=0, le=1,
         description="treadmill: the harness's upward pull, x the wearer's body weight",
@@ -110,8 +141,10 @@ class TreadmillSettings(_Section):
     harness_damping: float = Field(0.0, ge=0, le=1e4, description="harness cable damping, N s/m")
 
 
-def _believed(settings, what):
-    """A section with the fields of ``settings``, each optional: unset means the plant's."""
+def _believed(settings, what, names, **more):
+    """A section with the fields ``names`` of ``settings``, each optional: unset means the
+    plant's; ``more`` fields besides."""
+    fields = {name: settings.model_fields[name] for name in names}
     return create_model(
         f"Nominal{settings.__name__}",
         __base__=_Section,
@@ -123,13 +156,21 @@ def _believed(settings, what):
                 else info.annotation | None,
                 Field(None, description=info.description),
             )
-            for name, info in settings.model_fields.items()
+            for name, info in fields.items()
         },
+        **more,
     )
 
 
-NominalHydraulics = _believed(HydraulicParameters, "hydraulics")
-NominalExo = _believed(ExoSettings, "exoskeleton")
+NominalHydraulics = _believed(
+    HydraulicParameters, "hydraulics", SERVO_MODEL_READS,
+    servo_model=(
+        Literal["load-pressure"] | None,
+        Field(None, description="the servo model the controllers compute with: load-pressure "
+                                "only (no controller models the two-chamber servo yet)"),
+    ),
+)  # fmt: skip
+NominalExo = _believed(ExoSettings, "exoskeleton", tuple(ExoSettings.model_fields))
 
 
 class NominalSettings(_Section):
@@ -157,13 +198,13 @@ ControllerSettings = create_model(
             ),
         ),
     ),
-    period=(
+    control_period=(
         float | None,
         Field(
             None,
             gt=0,
             le=0.01,
-            description="control period, s: a whole number of timesteps; default the timestep",
+            description="control period, s: a whole number of physics steps; default one step",
         ),  # fmt: skip
     ),
     load_model=(
@@ -216,7 +257,7 @@ class Scenario(_Section):
     """A complete scenario; see the module docstring."""
 
     description: str = Field("", description="one line saying what the scenario shows")
-    model: Literal[tuple(DOMAINS)] = Field(
+    domain: Literal[tuple(DOMAINS)] = Field(
         "paper-bench",
         description="; ".join(f"{name}: {domain.DESCRIPTION}" for name, domain in DOMAINS.items()),
     )
@@ -233,7 +274,7 @@ class Scenario(_Section):
     plant: PlantSettings = PlantSettings()
     sensor: SensorSettings = SensorSettings()
     treadmill: TreadmillSettings = TreadmillSettings()
-    reference: ReferenceSettings = ReferenceSettings()
+    reference: ReferenceSettings = StepSettings()
     controller: ControllerSettings = ControllerSettings()
     metrics: MetricsSettings = MetricsSettings()
     _derived: dict = PrivateAttr(default_factory=dict)
@@ -248,25 +289,26 @@ class Scenario(_Section):
             setattr(section, name, value)
             derived[f"{path}.{name}"] = value
 
-        if self.controller.control_period is None:
-            fill(self.controller, "controller", "period", self.timestep)
-        steps = self.controller.control_period / self.timestep
+        controller = self.controller
+        if controller.control_period is None:
+            fill(controller, "controller", "control_period", self.timestep)
+        steps = controller.control_period / self.timestep
         if abs(steps - round(steps)) > 1e-6 * steps or round(steps) < 1:
             raise ValueError(
-                f"controller.control_period = {self.controller.control_period} s must be a whole number of "
-                f"timesteps ({self.timestep} s)"
+                f"controller.control_period = {controller.control_period} s must be a whole "
+                f"number of physics steps (timestep = {self.timestep} s)"
             )
-        nominal = self.controller.nominal
+        nominal = controller.nominal
         for name in ("inertia", "leg_mass_scale"):
             if getattr(nominal, name) is None:
                 fill(nominal, "controller.nominal", name, getattr(self.plant, name))
-        for part in ("hydraulics", "exo"):
+        for part, names in (("hydraulics", SERVO_MODEL_READS), ("exo", ExoSettings.model_fields)):
             believed, plant = getattr(nominal, part), getattr(self.plant, part)
-            for name, value in plant.model_dump().items():
+            for name in names:
                 if getattr(believed, name) is None:
-                    fill(believed, f"controller.nominal.{part}", name, value)
+                    fill(believed, f"controller.nominal.{part}", name, getattr(plant, name))
         reference = self.reference
-        if reference.ramp_time is None:
+        if reference.kind == "gait" and reference.ramp_time is None:
             fill(reference, "reference", "ramp_time", reference.stride_time)
         if self.metrics.start is None:  # the strides after the first, or after 1 s
             if reference.kind == "gait":
@@ -276,32 +318,29 @@ class Scenario(_Section):
             else:
                 start = 1.0
             fill(self.metrics, "metrics", "start", start)
-        for name in registry.sections():
-            section = getattr(self.controller, name)
+        sections = registry.CONTROLLERS[controller.kind].sections
+        for name in sections:
+            section = getattr(controller, name)
             if hasattr(section, "derive"):
                 for key in section.derive(self.sensor.delay, self._warnings.append):
                     derived[f"controller.{name}.{key}"] = getattr(section, key)
-        learning = self.controller.learning
-        if learning.start is None:
-            periodic = reference.kind in PERIODIC_KINDS
-            fill(learning, "controller.learning", "start", reference.ramp_time if periodic else 0.0)
-        if self.controller.learning.kind != "none":
-            if self.controller.kind != "observer-smc":
+        if "learning" in sections:
+            learning = controller.learning
+            if learning.start is None:  # the periodic reference's ramp-in
+                ramp = {"gait": "ramp_time", "sit-to-stand": "stride_time"}.get(reference.kind)
+                start = getattr(reference, ramp) if ramp else 0.0
+                fill(learning, "controller.learning", "start", start)
+            if learning.kind != "none" and reference.kind not in PERIODIC_KINDS:
                 self._warnings.append(
-                    f"controller.learning.kind = {self.controller.learning.kind}: only "
-                    f"observer-smc learns; {self.controller.kind} runs without learning"
-                )
-            elif reference.kind not in PERIODIC_KINDS:
-                self._warnings.append(
-                    f"controller.learning.kind = {self.controller.learning.kind}: the "
+                    f"controller.learning.kind = {learning.kind}: the "
                     f"reference ({reference.kind}) is not periodic; learning falls back to none"
                 )
-        for path, signal in (
-            ("reference", reference),
-            ("controller.current", self.controller.current),
-        ):
-            if signal.sweep_time == 0:
-                fill(signal, path, "sweep_time", self.duration)
+        if reference.kind == "chirp" and reference.sweep_time == 0:
+            fill(reference, "reference", "sweep_time", self.duration)
+        if "current" in sections and controller.current.sweep_time == 0:
+            fill(controller.current, "controller.current", "sweep_time", self.duration)
+        for key in [key for key in derived if _misplaced(key, self)]:
+            del derived[key]  # derived where it does not apply: not used
         return self
 
     @property
@@ -340,41 +379,157 @@ class Scenario(_Section):
 
     def nominal_hydraulics(self):
         """The hydraulics the controller believes in."""
-        return HydraulicParameters(**self.controller.nominal.hydraulics.model_dump())
+        believed = self.controller.nominal.hydraulics.model_dump(exclude_none=True)
+        return HydraulicParameters(**believed)
+
+
+def _either(names):
+    """'a', 'a or b', 'a, b or c'."""
+    names = list(names)
+    return names[0] if len(names) == 1 else f"{', '.join(names[:-1])} or {names[-1]}"
+
+
+def _owners(key):
+    """The domains whose ``SECTIONS`` hold ``key`` ([] for a key of every domain)."""
+    return [
+        name
+        for name, domain in DOMAINS.items()
+        if any(key == entry or key.startswith(f"{entry}.") for entry in domain.SECTIONS)
+    ]
+
+
+def applies(key, scenario):
+    """Whether the dotted ``key`` acts in the resolved ``scenario`` (a key set where it does
+    not is refused)."""
+    return _misplaced(key, scenario) is None
+
+
+def _misplaced(key, scenario):
+    """Why the dotted ``key`` changes nothing in ``scenario`` (one line), or None."""
+    selection = scenario.domain, scenario.controller.kind, scenario.plant.hydraulics.servo_model
+    return _misplaced_in(key, *selection)
+
+
+def _misplaced_in(key, domain, controller_kind, servo_model):
+    """Why ``key`` changes nothing on ``domain`` under ``controller_kind`` with the plant's
+    ``servo_model`` (one line), or None."""
+    owners = _owners(key)
+    if owners and domain not in owners:
+        return (
+            f"scenario key '{key}' applies to domain {_either(owners)} only (this "
+            f"scenario's domain is {domain})"
+        )
+    kinds = _controller_kinds(key)
+    if kinds and controller_kind not in kinds:
+        return (
+            f"scenario key '{key}' applies to controller.kind {_either(kinds)} only (this "
+            f"scenario's controller.kind is {controller_kind})"
+        )
+    if _two_chamber(key) and servo_model != "two-chamber":
+        return (
+            f"scenario key '{key}' applies to plant.hydraulics.servo_model two-chamber only "
+            f"(this scenario's is {servo_model})"
+        )
+    return None
+
+
+def _controller_kinds(key):
+    """The controller kinds whose sections hold ``key`` ([] for a key of every kind)."""
+    parts = key.split(".")
+    if parts[0] != "controller" or len(parts) < 2 or parts[1] not in registry.sections():
+        return []
+    return [name for name, controller in registry.CONTROLLERS.items()
+            if parts[1] in controller.sections]  # fmt: skip
+
+
+def _two_chamber(key):
+    """Whether ``key`` is a plant hydraulics' key of the two-chamber servo model alone."""
+    return key in {f"plant.hydraulics.{name}" for name in TWO_CHAMBER_KEYS}
 
 
 def _format_error(error):
     """One line naming the key, the problem and the field's unit or range."""
     first = error.errors()[0]
-    key = ".".join(str(part) for part in first["loc"])
+    loc = [str(part) for part in first["loc"]]
+    kind = None
+    if loc[:1] == ["reference"] and len(loc) > 1 and loc[1] in REFERENCE_SETTINGS:
+        kind = loc.pop(1)  # the tagged union's member
+    key = ".".join(loc)
+    if first["type"] == "union_tag_invalid":
+        return (
+            f"scenario key '{key}.kind': must be {_either(REFERENCE_SETTINGS)} "
+            f"(got {first['ctx']['tag']!r})"
+        )
     if not key:
         return first["msg"].removeprefix("Value error, ")
     if first["type"] == "extra_forbidden":
-        return f"unknown scenario key '{key}'"
+        return _unknown(key, kind)
     got = repr(first["input"])
     got = got if len(got) <= 60 else got[:57] + "..."
-    return f"scenario key '{key}': {first['msg']} (got {got}){_describe(key)}"
+    return f"scenario key '{key}': {first['msg']} (got {got}){_describe(key, kind)}"
 
 
-def _describe(key):
-    """'; <description>' of a scenario key, or ''."""
-    section = Scenario
-    info = None
-    for part in key.split("."):
-        fields = getattr(section, "model_fields", {})
-        if part not in fields:
-            return ""
-        info = fields[part]
-        section = info.annotation
+def _unknown(key, kind):
+    """The line refusing a key the schema does not have where it was given."""
+    name = key.rpartition(".")[2]
+    if key.startswith("reference."):
+        kinds = [other for other, model in REFERENCE_SETTINGS.items() if name in model.model_fields]
+        if kinds:
+            return (
+                f"scenario key '{key}' applies to reference.kind {_either(kinds)} only (this "
+                f"scenario's reference.kind is {kind})"
+            )
+    hydraulics = key.startswith("controller.nominal.hydraulics.")
+    if hydraulics and name in HydraulicParameters.model_fields:
+        return (
+            f"scenario key '{key}' applies to plant.hydraulics only (the controllers' servo "
+            f"model has no {name})"
+        )
+    return f"unknown scenario key '{key}'"
+
+
+def _describe(key, kind=None):
+    """'; <description>' of a scenario key (of the reference of ``kind``), or ''."""
+    if kind is not None:
+        info = dotted.schema_field(REFERENCE_SETTINGS[kind], key.removeprefix("reference."))
+    else:
+        info = dotted.schema_field(Scenario, key)
     return f"; {info.description}" if info is not None and info.description else ""
 
 
+def _renamed(raw):
+    """(a copy of ``raw`` with the keys of RENAMED under their new names, a notice for each);
+    a key given under both names keeps the new one's value."""
+    raw = copy.deepcopy(raw)
+    notices = []
+    for old, new in RENAMED.items():
+        try:
+            value = dotted.lookup(raw, old)
+        except dotted.DottedKeyError:
+            continue
+        dotted.remove(raw, old)
+        try:
+            dotted.lookup(raw, new)
+        except dotted.DottedKeyError:
+            dotted.assign(raw, new, value)
+        notices.append(f"scenario key '{old}' is now '{new}'")
+    return raw, notices
+
+
 def validate(raw):
-    """A Scenario from a nested dict, resolved; raises ScenarioError."""
+    """A Scenario from a nested dict, resolved; raises ScenarioError, also for a key set
+    where it changes nothing. Keys under a former name are renamed, with a notice in
+    :attr:`Scenario.warnings`."""
+    raw, notices = _renamed(raw)
     try:
         scenario = Scenario.model_validate(raw)
     except ValidationError as error:
         raise ScenarioError(_format_error(error)) from None
+    for key, value in dotted.flatten(raw).items():
+        problem = _misplaced(key, scenario) if value != {} else None
+        if problem:
+            raise ScenarioError(problem)
+    scenario._warnings[:0] = notices
     return scenario
 
 
@@ -421,21 +576,44 @@ def parse_assignment(assignment):
 
 
 def apply_assignments(raw, assignments):
-    """A copy of ``raw`` with each 'KEY=VALUE' set."""
+    """A copy of ``raw`` with each 'KEY=VALUE' set. Setting one of the SELECTORS (another
+    domain, controller or reference kind, servo model) drops the keys of ``raw`` that do
+    not apply to the new choice; the keys assigned are kept (and refused if misplaced)."""
     raw = copy.deepcopy(raw)
+    given = []
     for assignment in assignments:
         key, value = parse_assignment(assignment)
-        node = raw
-        parts = key.split(".")
-        for depth, part in enumerate(parts[:-1]):
-            child = node.setdefault(part, {})
-            if not isinstance(child, dict):
-                raise ScenarioError(
-                    f"scenario key '{'.'.join(parts[: depth + 1])}' is not a section"
-                )
-            node = child
-        node[parts[-1]] = value
+        try:
+            dotted.assign(raw, key, value)
+        except dotted.DottedKeyError as error:
+            raise ScenarioError(f"scenario {error}") from None
+        given.append(RENAMED.get(key, key))
+    if set(given) & set(SELECTORS):
+        for key in dotted.flatten(raw):
+            if not any(key == done or key.startswith(f"{done}.") for done in given):
+                if _left_behind(RENAMED.get(key, key), raw):
+                    dotted.remove(raw, key)
     return raw
+
+
+def _selected(raw, key):
+    """The value of the selector ``key`` in ``raw`` (under its former name too), or its
+    default."""
+    for name in (key, *(old for old, new in RENAMED.items() if new == key)):
+        try:
+            return dotted.lookup(raw, name)
+        except dotted.DottedKeyError:
+            pass
+    return SELECTORS[key]
+
+
+def _left_behind(key, raw):
+    """Whether ``key`` of ``raw`` belongs to another choice than the one ``raw`` selects."""
+    kind = _selected(raw, "reference.kind")
+    if key.startswith("reference.") and kind in REFERENCE_SETTINGS:
+        return key.removeprefix("reference.") not in REFERENCE_SETTINGS[kind].model_fields
+    selection = [_selected(raw, name) for name in SELECTORS if name != "reference.kind"]
+    return _misplaced_in(key, *selection) is not None
 
 
 def load(name_or_path, assignments=()):
@@ -443,26 +621,20 @@ def load(name_or_path, assignments=()):
     return validate(apply_assignments(load_raw(name_or_path), assignments))
 
 
-def _without(tree, dotted):
-    """``tree`` with the dotted key removed, and sections left empty by it."""
-    head, _, rest = dotted.partition(".")
-    if head not in tree:
-        return
-    if rest:
-        _without(tree[head], rest)
-        if not tree[head]:
-            del tree[head]
-    else:
-        del tree[head]
+def to_raw(scenario, derived=False):
+    """The scenario as the nested dict that loads again: every key that applies, explicit,
+    but the derived ones (with ``derived``, those too)."""
+    tree = scenario.model_dump(mode="json", exclude_none=True)
+    for key in dotted.flatten(tree):
+        if _misplaced(key, scenario) or (not derived and key in scenario.derived):
+            dotted.remove(tree, key)
+    return tree
 
 
 def to_toml(scenario, comments=False):
-    """The scenario as TOML text: every key explicit but the derived ones, which loading
-    derives again; with ``comments``, their values follow as comment lines."""
-    tree = scenario.model_dump(mode="json", exclude_none=True)
-    for key in scenario.derived:
-        _without(tree, key)
-    text = tomli_w.dumps(tree)
+    """The scenario as TOML text: every key that applies explicit but the derived ones,
+    which loading derives again; with ``comments``, their values follow as comment lines."""
+    text = tomli_w.dumps(to_raw(scenario))
     if comments and scenario.derived:
         text += "\n# Derived from the keys above when the scenario is loaded:\n"
         text += "".join(f"#   {line}\n" for line in _derived_lines(scenario))
@@ -474,11 +646,77 @@ def _derived_lines(scenario):
     is one line."""
     derived = scenario.derived
     lines, copied = [], set()
-    for part in ("hydraulics", "exo"):
-        names = type(getattr(scenario.plant, part)).model_fields
+    for part, names in (("hydraulics", SERVO_MODEL_READS), ("exo", ExoSettings.model_fields)):
         keys = [f"controller.nominal.{part}.{name}" for name in names]
         if all(key in derived for key in keys):
             lines.append(f"controller.nominal.{part}.* = plant.{part}.*")
             copied.update(keys)
     lines += [f"{key} = {json.dumps(value)}" for key, value in derived.items() if key not in copied]
     return lines
+
+
+def _applies_to(key):
+    """Where ``key`` applies, for the key table ('' = everywhere)."""
+    if owners := _owners(key):
+        return f"domain {_either(owners)}"
+    if kinds := _controller_kinds(key):
+        return f"controller.kind {_either(kinds)}"
+    return "plant.hydraulics.servo_model two-chamber" if _two_chamber(key) else ""
+
+
+def _schema_rows(model, prefix="", defaults=None):
+    """(key, default, applies to, description) of every key of the settings class ``model``
+    (its defaults those of the instance ``defaults``, if given)."""
+    for name, info in model.model_fields.items():
+        key = f"{prefix}{name}"
+        default = info.default if defaults is None else getattr(defaults, name)
+        if model is Scenario and name == "reference":
+            yield from _reference_rows()
+        elif isinstance(info.annotation, type) and issubclass(info.annotation, Settings):
+            yield from _schema_rows(info.annotation, f"{key}.", default)
+        else:
+            yield key, default, _applies_to(key), info.description
+
+
+def _reference_rows():
+    """The rows of the reference's keys: one per key and meaning, with the kinds it has."""
+    rows = {}
+    for kind, model in REFERENCE_SETTINGS.items():
+        for name, info in model.model_fields.items():
+            if name != "kind":
+                row = rows.setdefault((name, repr(info.default), info.description), [info])
+                row.append(kind)
+    yield (
+        "reference.kind",
+        StepSettings().kind,
+        "",
+        f"{_either(REFERENCE_SETTINGS)}; each kind has the keys below that name it",
+    )
+    for (name, _, description), (info, *kinds) in rows.items():
+        yield f"reference.{name}", info.default, f"reference.kind {_either(kinds)}", description
+
+
+def _cell(value):
+    """A default as the key table shows it (TOML syntax; '' for a derived default)."""
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return f"{value:g}"
+    return json.dumps(value) if isinstance(value, str | list) else str(value)
+
+
+def key_table():
+    """The README's table of every scenario key (Markdown), from the schema."""
+    lines = ["| key | default | applies to | meaning |", "| --- | --- | --- | --- |"]
+    for key, default, applies, description in _schema_rows(Scenario):
+        text = (description or "").replace("|", "\\|")
+        lines.append(f"| `{key}` | {_cell(default)} | {applies} | {text} |")
+    return "\n".join(lines) + "\n"
+
+
+SELECTORS = {
+    "domain": Scenario.model_fields["domain"].default,
+    "controller.kind": ControllerSettings.model_fields["kind"].default,
+    "plant.hydraulics.servo_model": HydraulicParameters.model_fields["servo_model"].default,
+    "reference.kind": StepSettings().kind,
+}  # the keys that choose which others apply: their defaults

@@ -78,8 +78,11 @@ def parse_parameter(text):
 def search_space(texts, base_raw):
     """The Parameters of ``--param`` texts (the default space when none), checked: bounds
     ordered, log bounds positive, and every key a valid scenario key at both bounds."""
+    tuned = scenario.validate(base_raw)
     space = [parse_parameter(t) for t in texts] or [
-        Parameter(key, low, high, log) for key, (low, high, log) in DEFAULT_SPACE.items()
+        Parameter(key, low, high, log)
+        for key, (low, high, log) in DEFAULT_SPACE.items()
+        if scenario.applies(key, tuned)  # the observer's with the observer-SMC only
     ]
     for parameter in space:
         if not parameter.low < parameter.high:
@@ -307,7 +310,11 @@ def run(name, trials, out, assignments=(), params=(), conditions=DEFAULT_CONDITI
     weights = {**DEFAULT_WEIGHTS, **(weights or {})}
     base_raw = scenario.load_raw(name)
     tuned_raw = scenario.apply_assignments(base_raw, list(assignments))
-    scenario.validate(tuned_raw)
+    tuned = scenario.validate(tuned_raw)
+    if conditions is DEFAULT_CONDITIONS:  # the default grids that apply (the bench has no leg)
+        conditions = [g for g in conditions if scenario.applies(g.partition("=")[0], tuned)]
+    if holdout is DEFAULT_HOLDOUT:
+        holdout = [g for g in holdout if scenario.applies(g.partition("=")[0], tuned)]
     space = search_space(params, tuned_raw)
     raws, labels = condition_raws(base_raw, assignments, conditions)
     holdout_raws, holdout_labels = (

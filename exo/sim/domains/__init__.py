@@ -5,9 +5,11 @@ names the parts the loop drives and logs (``model_parts``), gives each leg's ref
 (``reference``), places the plant at rest (``place``), the controller's load model of each
 hip (``nominal_loads``) and the wearer's torque gain (``wearer_gain``), says which trace
 columns pose which joints in a video (``POSED_JOINTS``) and moves what else a video shows
-moving (``animate``). Optionally: the scenario sections its plant reads beyond the
-physical ones (``PLANT_READS``, for the plant's cache key), metrics of its own
-(``scores``) and the offsets of logged values that pose joints (``pose_offsets``).
+moving (``animate``), and names the scenario keys it reads that not every domain reads
+(``SECTIONS``: a scenario refuses them on another domain). Optionally: the scenario
+sections its plant reads beyond the physical ones (``PLANT_READS``, for the plant's cache
+key), metrics of its own (``scores``) and the offsets of logged values that pose joints
+(``pose_offsets``).
 ``DOMAINS`` is the one place the domains are listed; a scenario's ``domain`` key names one.
 """
 

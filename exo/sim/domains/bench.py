@@ -12,6 +12,8 @@ from exo.sim.domains import parts
 NAME = "paper-bench"
 DESCRIPTION = "the source paper's bench: a fixed inertia J, no gravity"
 MODEL = "paper_bench.xml"
+# the scenario keys it reads that not every domain reads (exo.sim.scenario refuses them elsewhere)
+SECTIONS = ("plant.inertia", "controller.nominal.inertia")
 PARTS = parts.Parts(hips=(parts.Hip("hip", "hip", "hip_angle", "hip_velocity", "hip_torque"),))
 POSED_JOINTS = {"hip": ("theta", "theta_ref")}
 

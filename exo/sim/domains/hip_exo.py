@@ -15,6 +15,12 @@ from exo.sim.domains import parts
 NAME = "hip-exo"
 DESCRIPTION = "one leg in the exoskeleton, hanging from a test stand"
 MODEL = "hip_exo/scene.xml"
+# the scenario keys it reads that not every domain reads (exo.sim.scenario refuses them elsewhere)
+SECTIONS = (
+    "subject", "wearer.hip_torque_fraction", "wearer.knee_stiffness", "wearer.ankle_stiffness",
+    "plant.leg_mass_scale", "plant.exo", "controller.load_model",
+    "controller.nominal.leg_mass_scale", "controller.nominal.exo",
+)  # fmt: skip
 HIP = parts.Hip("hip", "hip", "hip_angle", "hip_velocity", "hip_torque")
 SERVOS = (
     parts.Servo("knee", "knee", gait.KNEE, "knee"),

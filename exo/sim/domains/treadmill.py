@@ -33,6 +33,11 @@ from exo.sim.domains import parts
 NAME = "treadmill"
 DESCRIPTION = "two legs in the exoskeleton walking on a treadmill in a gait trainer"
 MODEL = "treadmill/scene.xml"
+# the scenario keys it reads that not every domain reads (exo.sim.scenario refuses them elsewhere)
+SECTIONS = (
+    "subject", "wearer", "treadmill", "plant.leg_mass_scale", "plant.exo", "controller.load_model",
+    "controller.nominal.leg_mass_scale", "controller.nominal.exo",
+)  # fmt: skip
 PLANT_READS = ("reference",)  # the belt's speed is matched to the gait's
 SIDES = (("left_", "_left"), ("right_", "_right"))
 HIPS = tuple(
