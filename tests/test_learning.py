@@ -78,10 +78,9 @@ def test_a_reference_that_is_not_periodic_falls_back_to_none_with_a_notice():
 
 
 def test_only_the_observer_smc_learns_and_says_so():
-    the_scenario = scenario.load(
-        "hip-gait", ["controller.kind=smc", "controller.learning.kind=stride"]
-    )
-    assert any("only observer-smc learns" in line for line in the_scenario.warnings)
+    # a learning setting under another controller changes nothing: refused, naming who learns
+    with pytest.raises(scenario.ScenarioError, match="applies to controller.kind observer-smc"):
+        scenario.load("hip-gait", ["controller.kind=smc", "controller.learning.kind=stride"])
 
 
 def test_reset_forgets_what_was_learnt():
