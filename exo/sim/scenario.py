@@ -466,6 +466,8 @@ def _format_error(error):
         return _unknown(key, kind)
     got = repr(first["input"])
     got = got if len(got) <= 60 else got[:57] + "..."
+    if first["type"] == "union_tag_not_found":
+        return f"scenario key '{key}' must be a section (got {got})"
     return f"scenario key '{key}': {first['msg']} (got {got}){_describe(key, kind)}"
 
 
@@ -583,6 +585,9 @@ def apply_assignments(raw, assignments):
     given = []
     for assignment in assignments:
         key, value = parse_assignment(assignment)
+        for old, new in RENAMED.items():  # the name assigned replaces the other
+            if key in (old, new):
+                dotted.remove(raw, new if key == old else old)
         try:
             dotted.assign(raw, key, value)
         except dotted.DottedKeyError as error:
