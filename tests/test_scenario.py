@@ -225,6 +225,15 @@ def test_choosing_another_kind_drops_the_keys_of_the_former():
     assert "subject" not in scenario.to_raw(bench)
     with pytest.raises(scenario.ScenarioError, match="'controller.smc.lambda1' applies to"):
         scenario.load("paper-bench", ["controller.kind=pid", "controller.smc.lambda1=5.0"])
+    for switched in (pid, step, bench):  # what a run folder saves loads again, the same
+        again = scenario.validate(tomllib.loads(scenario.to_toml(switched)))
+        assert again.model_dump() == switched.model_dump()
+
+
+def test_an_old_name_given_with_set_replaces_the_new_one():
+    moved = scenario.load("paper-bench", ["model=hip-exo"])
+    assert moved.domain == "hip-exo"
+    assert moved.warnings == ["scenario key 'model' is now 'domain'"]
 
 
 @pytest.mark.parametrize("name", scenario.builtin_names())

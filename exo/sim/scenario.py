@@ -12,8 +12,9 @@ A key acts only where it applies: the reference's keys are those of its ``kind``
 union), a domain's own keys (its module's ``SECTIONS``) only on that domain, a controller's
 sections (its ``sections``) only under that ``controller.kind``. A key set where it would
 change nothing is refused; the defaults of the sections that do not apply are not used, and
-a saved scenario leaves them out. Keys under their former names (``RENAMED``) still load,
-with a notice in :attr:`Scenario.warnings`.
+a saved scenario leaves them out. An assignment (``--set``) of one of the ``SELECTORS``
+drops the keys of the former choice. Keys under their former names (``RENAMED``) still
+load, with a notice in :attr:`Scenario.warnings`.
 
 Errors are :class:`ScenarioError` with one line that names the key and the allowed range.
 """
@@ -154,7 +155,7 @@ def _believed(settings, what, names, **more):
                 Annotated[info.annotation | None, *info.metadata]
                 if info.metadata
                 else info.annotation | None,
-                Field(None, description=info.description),
+                Field(None, description=f"{info.description}; default: the plant's"),
             )
             for name, info in fields.items()
         },
@@ -176,10 +177,14 @@ NominalExo = _believed(ExoSettings, "exoskeleton", tuple(ExoSettings.model_field
 class NominalSettings(_Section):
     """The controller's nominal model; unset keys equal the plant's (mismatch studies)."""
 
-    inertia: float | None = Field(None, gt=0, description="bench rotor inertia J, kg m^2")
-    leg_mass_scale: float | None = Field(
-        None, gt=0, le=3, description="the leg's segment masses the controller believes, x table"
+    inertia: float | None = Field(
+        None, gt=0, description="bench rotor inertia J, kg m^2; default: the plant's"
     )
+    leg_mass_scale: float | None = Field(
+        None, gt=0, le=3,
+        description="the leg's segment masses the controller believes, x table; default: the "
+        "plant's",
+    )  # fmt: skip
     exo: NominalExo = NominalExo()
     hydraulics: NominalHydraulics = NominalHydraulics()
 
@@ -381,6 +386,14 @@ class Scenario(_Section):
         """The hydraulics the controller believes in."""
         believed = self.controller.nominal.hydraulics.model_dump(exclude_none=True)
         return HydraulicParameters(**believed)
+
+
+SELECTORS = {
+    "domain": Scenario.model_fields["domain"].default,
+    "controller.kind": ControllerSettings.model_fields["kind"].default,
+    "plant.hydraulics.servo_model": HydraulicParameters.model_fields["servo_model"].default,
+    "reference.kind": StepSettings().kind,
+}  # the keys that choose which others apply: their defaults
 
 
 def _either(names):
@@ -617,7 +630,8 @@ def _left_behind(key, raw):
     kind = _selected(raw, "reference.kind")
     if key.startswith("reference.") and kind in REFERENCE_SETTINGS:
         return key.removeprefix("reference.") not in REFERENCE_SETTINGS[kind].model_fields
-    selection = [_selected(raw, name) for name in SELECTORS if name != "reference.kind"]
+    selection = [_selected(raw, name) for name in ("domain", "controller.kind",
+                                                   "plant.hydraulics.servo_model")]  # fmt: skip
     return _misplaced_in(key, *selection) is not None
 
 
@@ -717,11 +731,3 @@ def key_table():
         text = (description or "").replace("|", "\\|")
         lines.append(f"| `{key}` | {_cell(default)} | {applies} | {text} |")
     return "\n".join(lines) + "\n"
-
-
-SELECTORS = {
-    "domain": Scenario.model_fields["domain"].default,
-    "controller.kind": ControllerSettings.model_fields["kind"].default,
-    "plant.hydraulics.servo_model": HydraulicParameters.model_fields["servo_model"].default,
-    "reference.kind": StepSettings().kind,
-}  # the keys that choose which others apply: their defaults
