@@ -284,6 +284,7 @@ def command_show(args):
     """Print the scenario as TOML, its derived keys as comments; optionally write its
     resolved plant model."""
     the_scenario = scenario.load(args.scenario, args.assignments)
+    _warn(the_scenario)
     if args.model:
         _write_model(the_scenario, pathlib.Path(args.model))
     print(scenario.to_toml(the_scenario, comments=True), end="")
