@@ -46,7 +46,7 @@ def built(name, *assignments):
     """(scenario, compiled plant) of a built-in scenario, the wearer's hip torque on, so that
     every part its domain can name is in its Parts."""
     the_scenario = scenario.load(name, assignments)
-    return the_scenario, compiled(DOMAINS[the_scenario.model].spec(the_scenario))
+    return the_scenario, compiled(DOMAINS[the_scenario.domain].spec(the_scenario))
 
 
 def test_the_models_are_the_files_the_domains_and_the_leg_load():

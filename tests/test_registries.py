@@ -39,7 +39,10 @@ def test_every_controller_runs_from_its_settings(kind):
 
 
 def test_reference_kinds_and_implementations_match():
-    kinds = schema_kinds(references.ReferenceSettings, "kind")
+    kinds = set().union(
+        *(schema_kinds(model, "kind") for model in references.REFERENCE_SETTINGS.values())
+    )
+    assert kinds == set(references.REFERENCE_SETTINGS)
     assert kinds == set(SIGNAL_KINDS) | set(references.PERIODIC_KINDS)
     for kind in kinds:
         the_scenario = scenario.load("hip-gait", [f"reference.kind={kind}"])
@@ -49,11 +52,11 @@ def test_reference_kinds_and_implementations_match():
         assert len(pose) == 3 and np.shape(pose) == (3, 4) and np.isfinite(pose).all()
 
 
-def test_domains_and_the_model_key_match():
-    assert schema_kinds(scenario.Scenario, "model") == set(DOMAINS)
+def test_domains_and_the_domain_key_match():
+    assert schema_kinds(scenario.Scenario, "domain") == set(DOMAINS)
     for name, domain in DOMAINS.items():
         assert domain.name == name
-        the_scenario = scenario.load("hip-gait", [f"model={name}"])
+        the_scenario = scenario.load("hip-gait", [f"domain={name}"])
         model = plant.plant_model(the_scenario)
         layout = domain.trace(the_scenario)
         columns, units = layout.columns, layout.units

@@ -96,7 +96,7 @@ def loop_config(scenario, model, controllers=None, the_domain=None):
         reference=domain.reference(scenario),
         layout=parts.layout(model, domain.parts(scenario), domain.wearer_gain(scenario)),
         timestep=scenario.timestep,
-        control_every=round(scenario.controller.period / scenario.timestep),
+        control_every=round(scenario.controller.control_period / scenario.timestep),
         log_every=log_every(scenario),
         divergence_angle=scenario.metrics.divergence_angle,
     )

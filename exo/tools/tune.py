@@ -59,8 +59,11 @@ def default_range(key):
 def search_space(texts, base_raw):
     """The Ranges of ``--param`` texts (a bare KEY of the default space takes its range; no
     texts: the default space), every key a valid scenario key at both bounds."""
+    tuned = scenario.validate(base_raw)
     space = params.parse_all(texts, default_range) or [
-        params.Range(key, *bounds) for key, bounds in DEFAULT_SPACE.items()
+        params.Range(key, *bounds)
+        for key, bounds in DEFAULT_SPACE.items()
+        if scenario.applies(key, tuned)  # the observer's with the observer-SMC only
     ]
     for parameter in space:
         for bound in (parameter.low, parameter.high):
@@ -119,17 +122,25 @@ class Plan:
     description: str
 
 
+def applicable(grids, defaults, tuned):
+    """The condition grids as given, or of the default grids those whose key applies to the
+    scenario ``tuned`` (the bench has no leg)."""
+    if tuple(grids) != tuple(defaults):
+        return list(grids)
+    return [grid for grid in grids if scenario.applies(grid.partition("=")[0], tuned)]
+
+
 def plan(study):
     """The Plan of ``study``; raises ScenarioError naming a bad key, bound or grid."""
     base_raw = scenario.load_raw(study.scenario)
     tuned_raw = scenario.apply_assignments(base_raw, list(study.assignments))
-    scenario.validate(tuned_raw)
+    tuned = scenario.validate(tuned_raw)
     space = search_space(study.params, tuned_raw)
-    tuning = condition_raws(base_raw, study.assignments, study.conditions)
+    grids = applicable(study.conditions, DEFAULT_CONDITIONS, tuned)
+    held_out = applicable(study.holdout, DEFAULT_HOLDOUT, tuned)
+    tuning = condition_raws(base_raw, study.assignments, grids)
     holdout = (
-        condition_raws(base_raw, study.assignments, study.holdout)
-        if study.holdout
-        else Conditions([], [])
+        condition_raws(base_raw, study.assignments, held_out) if held_out else Conditions([], [])
     )
     description = scenario.validate(base_raw).description
     return Plan(base_raw, tuple(study.assignments), tuned_raw, space, tuning, holdout, description)

@@ -35,6 +35,7 @@ class Domain:
     name = ""
     description = ""  # one line
     model_file = ""  # its MJCF, relative to models/
+    sections = ()  # the scenario keys it reads that not every domain reads (refused elsewhere)
     plant_reads = ()  # scenario sections its plant reads beyond the physical ones (cache key)
 
     def parts(self, scenario):
@@ -51,7 +52,7 @@ class Domain:
 
     def trace(self, scenario):
         """The :class:`exo.sim.domains.trace.TraceLayout` of the scenario's trace."""
-        two_chamber = scenario.plant.hydraulics.model == "two-chamber"
+        two_chamber = scenario.plant.hydraulics.servo_model == "two-chamber"
         return trace.layout(self.parts(scenario), two_chamber)
 
     def reference(self, scenario):

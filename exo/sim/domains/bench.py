@@ -12,6 +12,8 @@ from exo.sim.domains.base import Domain
 NAME = "paper-bench"
 DESCRIPTION = "the source paper's bench: a fixed inertia J, no gravity"
 MODEL = "paper_bench.xml"
+# the scenario keys it reads that not every domain reads (exo.sim.scenario refuses them elsewhere)
+SECTIONS = ("plant.inertia", "controller.nominal.inertia")
 PARTS = parts.Parts(servos=(parts.Servo("hip", "hip", "hip_angle", "hip_velocity", "hip_torque"),))
 
 
@@ -35,6 +37,7 @@ class PaperBench(Domain):
     name = NAME
     description = DESCRIPTION
     model_file = MODEL
+    sections = SECTIONS
 
     def parts(self, scenario):
         return PARTS

@@ -14,6 +14,12 @@ from exo.sim.domains.base import Domain
 NAME = "hip-exo"
 DESCRIPTION = "one leg in the exoskeleton, hanging from a test stand"
 MODEL = "hip_exo/scene.xml"
+# the scenario keys it reads that not every domain reads (exo.sim.scenario refuses them elsewhere)
+SECTIONS = (
+    "subject", "wearer.hip_torque_fraction", "wearer.knee_stiffness", "wearer.ankle_stiffness",
+    "plant.leg_mass_scale", "plant.exo", "controller.load_model",
+    "controller.nominal.leg_mass_scale", "controller.nominal.exo",
+)  # fmt: skip
 HIP = parts.Servo("hip", "hip", "hip_angle", "hip_velocity", "hip_torque")
 WEARER_JOINTS = (
     parts.WearerJoint("knee", "knee", gait.KNEE, "knee"),
@@ -66,6 +72,7 @@ class HipExo(Domain):
     name = NAME
     description = DESCRIPTION
     model_file = MODEL
+    sections = SECTIONS
 
     def parts(self, scenario):
         return model_parts(scenario)
