@@ -66,7 +66,8 @@ def test_every_file_compiles_on_its_own(relative):
 @pytest.mark.parametrize("domain_name", sorted(DOMAINS))
 def test_the_composed_models_have_every_part_their_domains_name(domain_name):
     domain = DOMAINS[domain_name]
-    the_scenario, model = built(SCENARIOS[domain_name], "wearer.hip_torque_fraction=0.1")
+    wearer = () if domain_name == "paper-bench" else ("wearer.hip_torque_fraction=0.1",)
+    the_scenario, model = built(SCENARIOS[domain_name], *wearer)  # the bench has no wearer
     the_parts = domain.parts(the_scenario)
     assert the_parts.wearers or domain_name == "paper-bench"
     for servo in the_parts.servos:
