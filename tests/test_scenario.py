@@ -17,6 +17,7 @@ import pytest
 from exo.controllers import registry
 
 from exo.core import dotted
+from exo.core.load import HIP
 from exo.core.signals import SIGNAL_KINDS, SignalSettings, evaluate, signal
 from exo.physics import gait
 from exo.physics.hydraulics import HydraulicParameters
@@ -127,7 +128,9 @@ def test_a_sit_to_stand_ignores_the_gait_keys_it_lacks():
         )
     )
     for t in np.linspace(0.0, 6.0, 61):
-        assert references.leg_reference(other, 0, t) == references.leg_reference(reference, 0, t)
+        assert references.leg_reference(other, 0, HIP, t) == references.leg_reference(
+            reference, 0, HIP, t
+        )
     assert set(references.SitToStandSettings.model_fields) == {"kind", "stride_time", "sit_angles"}
 
 
@@ -148,7 +151,7 @@ def _what_the_domain_builds(the_scenario):
     return (
         domain.spec(the_scenario).to_xml(),
         repr(domain.nominal_loads(the_scenario)),
-        repr(domain.model_parts(the_scenario)),
+        repr(domain.parts(the_scenario)),
         domain.wearer_gain(the_scenario),
     )
 
@@ -156,13 +159,13 @@ def _what_the_domain_builds(the_scenario):
 @pytest.mark.parametrize("domain", sorted(DOMAINS))
 def test_a_domains_sections_are_the_keys_that_change_what_it_builds(domain):
     """Every domain-owned key changes the domain's plant, nominal load, parts or wearer
-    gain iff the domain's SECTIONS name it (set through the schema alone, unrefused)."""
+    gain iff the domain's ``sections`` name it (set through the schema alone, unrefused)."""
     raw = scenario.load_raw(BASES[domain])
     base = _what_the_domain_builds(scenario.Scenario.model_validate(raw))
     for key, value in PERTURBATIONS.items():
         changed = scenario.apply_assignments(raw, [f"{key}={value}"])
         built = _what_the_domain_builds(scenario.Scenario.model_validate(changed))
-        sections = DOMAINS[domain].SECTIONS
+        sections = DOMAINS[domain].sections
         owned = any(key == entry or key.startswith(f"{entry}.") for entry in sections)
         assert (built != base) == owned, key
 
