@@ -199,6 +199,45 @@ def test_a_full_disk_leaves_no_partial_file(tmp_path):
         subprocess.run(["umount", str(disk)])
 
 
+@pytest.fixture
+def nearly_full_disk(tmp_path):
+    """A 2 MB tmpfs with 236 kB left: room for a run folder, not for its video."""
+    if not ROOT or shutil.which("mount") is None:
+        pytest.skip("mounting a small tmpfs needs root")
+    disk = tmp_path / "full"
+    disk.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=2M", "tmpfs", str(disk)]).returncode:
+        pytest.skip("this machine does not allow mounting a tmpfs")
+    try:
+        with open(disk / "f", "wb") as filler:
+            filler.write(bytes(1810 * 1024))
+        yield disk
+    finally:
+        subprocess.run(["umount", str(disk)])
+
+
+def test_a_video_the_disk_cannot_hold_exits_4_naming_it_and_leaves_no_partial_file(
+    nearly_full_disk,
+):
+    out = nearly_full_disk / "r"
+    result = exo("run", "hip-gait", "--set", "duration=1", "--video", "--out", str(out))
+    assert result.returncode == 4, result.stderr
+    one_line(result, str(out / "video.mp4"), "No space left on device")
+    assert listing(out) == RUN_FILES  # the run's files are kept, no video.mp4
+    assert hidden(out) == []
+    rendered = exo("render", str(out))
+    assert rendered.returncode == 4, rendered.stderr
+    one_line(rendered, str(out / "video.mp4"))
+    assert listing(out) == RUN_FILES
+    assert hidden(out) == []
+    (nearly_full_disk / "f").unlink()  # with room, the same folder renders whole
+    rendered = exo("render", str(out))
+    assert rendered.returncode == 0, rendered.stderr
+    import imageio_ffmpeg
+
+    assert imageio_ffmpeg.count_frames_and_secs(str(out / "video.mp4"))[0] == 30
+
+
 @pytest.mark.parametrize(
     "trace",
     ["", "t,theta,theta_ref\n", "t,theta,theta_ref\n0.0,0.1,\n", "\x00\x01garbage\x02"],

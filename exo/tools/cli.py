@@ -93,7 +93,7 @@ def _render(run_dir, path, args):
         frames = video.render_run_folder(
             run_dir, path, args.width, args.height, args.fps, args.camera, args.overlay
         )
-    except video.RenderingError as failure:
+    except (video.RenderingError, video.VideoWriteError) as failure:
         raise RenderingFailed(str(failure)) from None
     return frames
 

@@ -12,11 +12,13 @@ The OpenGL backend is MuJoCo's ``MUJOCO_GL``: ``egl`` by default (see :mod:`exo`
 when an EGL context cannot be made, the render is retried in a fresh process with osmesa.
 """
 
+import contextlib
 import copy
 import math
 import os
 import subprocess
 import sys
+import tempfile
 
 import mujoco
 import numpy as np
@@ -171,23 +173,79 @@ def render_frames(scenario, trace, columns, width, height, fps, camera="side", o
             yield image
 
 
-def write_video(path, frames, fps):
-    """Encode frames to an MP4 (H.264) at ``fps``, atomically; returns the frame count."""
-    import imageio.v2 as imageio
+class VideoWriteError(RuntimeError):
+    """The video file could not be written whole (a full disk): ffmpeg failed, or what it
+    wrote does not read back with every frame."""
 
+
+def _ffmpeg_command(path, width, height, fps):
+    """ffmpeg reading RGB frames on stdin, writing H.264 (CRF 15, yuv420p) with its index
+    at the front."""
+    import imageio_ffmpeg
+
+    return [
+        imageio_ffmpeg.get_ffmpeg_exe(), "-y", "-f", "rawvideo", "-vcodec", "rawvideo",
+        "-s", f"{width}x{height}", "-pix_fmt", "rgb24", "-r", str(fps), "-i", "-",
+        "-vcodec", "libx264", "-pix_fmt", "yuv420p", "-crf", "15", "-v", "error",
+        "-movflags", "+faststart", str(path),
+    ]  # fmt: skip
+
+
+def write_video(path, frames, fps):
+    """Encode frames to an MP4 (H.264) at ``fps``, atomically; returns the frame count.
+
+    What ffmpeg wrote is checked before the file is renamed into place (its exit status,
+    a non-empty file, and its frame count read back); otherwise VideoWriteError names the
+    file and no partial file is left.
+    """
     count = 0
-    with files.atomic_path(path) as temporary:
-        writer = imageio.get_writer(
-            temporary, format="FFMPEG", fps=fps, codec="libx264", quality=7, macro_block_size=2,
-            ffmpeg_log_level="error", output_params=["-movflags", "+faststart"],
-        )  # fmt: skip
+    with files.atomic_path(path) as temporary, tempfile.TemporaryFile() as log:
+        encoder = None
         try:
             for frame in frames:
-                writer.append_data(frame)
+                if encoder is None:
+                    height, width = frame.shape[:2]
+                    encoder = subprocess.Popen(
+                        _ffmpeg_command(temporary, width, height, fps),
+                        stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=log,
+                    )  # fmt: skip
+                try:
+                    encoder.stdin.write(np.ascontiguousarray(frame, dtype=np.uint8).tobytes())
+                except BrokenPipeError:
+                    break  # ffmpeg stopped; its exit status says why
                 count += 1
+            if encoder is None:
+                raise VideoWriteError(f"cannot write {path}: no frames to encode")
+            with contextlib.suppress(BrokenPipeError):
+                encoder.stdin.close()
+            encoder.wait()
         finally:
-            writer.close()
+            if encoder is not None and encoder.poll() is None:
+                encoder.kill()  # interrupted: the temporary file goes with it
+                encoder.wait()
+        log.seek(0)
+        _check_video(path, temporary, count, encoder.returncode, log.read())
     return count
+
+
+def _check_video(path, temporary, count, status, log):
+    """Refuse a video ffmpeg failed to finish or that does not read back with ``count``
+    frames."""
+    import imageio_ffmpeg
+
+    errors = [line for line in log.decode(errors="replace").splitlines() if "Error" in line]
+    said = errors[0].split("] ", 1)[-1] if errors else ""  # less "[out#0/mp4 @ 0x...] "
+    if status != 0 or said:
+        raise VideoWriteError(f"cannot write {path}: {said or f'ffmpeg exited with {status}'}")
+    size = os.path.getsize(temporary)
+    try:
+        frames, _ = imageio_ffmpeg.count_frames_and_secs(str(temporary))
+    except RuntimeError:
+        frames = 0
+    if size == 0 or frames != count:
+        raise VideoWriteError(
+            f"cannot write {path}: {size} bytes holding {frames} of {count} frames"
+        )
 
 
 def render(scenario, trace, columns, path, width=640, height=480, fps=30, camera="side",
