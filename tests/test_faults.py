@@ -177,6 +177,30 @@ def test_the_next_run_cleans_what_a_killed_one_left_and_force_drops_stale_output
     assert listing(out) == RUN_FILES  # no plot.png of the earlier run beside the new trace
 
 
+def test_claiming_a_folder_removes_only_temporaries_the_project_left_and_only_once_accepted(
+    tmp_path,
+):
+    t = tmp_path / "t"
+    (t / "a").mkdir(parents=True)
+    (t / "a" / ".holiday.part1.rar").write_text("x\n")
+    (t / "n.txt").write_text("x\n")
+    refused = exo("run", "hip-gait", "--out", str(t))
+    assert refused.returncode == 2
+    one_line(refused, str(t), "--force")
+    assert (t / "a" / ".holiday.part1.rar").read_text() == "x\n"
+    job = t / "job"  # a video in progress below a folder another run claims
+    process = start("run", "hip-gait", "--set", "duration=6", "--video", "--out", str(job))
+    wait_for(lambda: job.is_dir() and any(job.glob(".video.*")))
+    forced = exo("run", "hip-gait", "--set", "duration=0.2", "--force", "--out", str(t))
+    assert forced.returncode == 0, forced.stderr
+    assert any(job.glob(".video.*"))  # the running job's temporary video is left alone
+    _, stderr = process.communicate(timeout=300)
+    assert process.returncode == 0, stderr
+    assert listing(job) == RUN_FILES | {"video.mp4"}
+    assert (t / "a" / ".holiday.part1.rar").read_text() == "x\n"
+    assert (t / "n.txt").read_text() == "x\n"
+
+
 def test_a_full_disk_leaves_no_partial_file(tmp_path):
     if not ROOT or shutil.which("mount") is None:
         pytest.skip("mounting a small tmpfs needs root")

@@ -1,12 +1,14 @@
 """Writing results so that nothing is lost or left half-written.
 
-- Every file is written under a temporary hidden name (``.NAME.XXXX.part.EXT``) in its
-  destination folder and renamed into place, which is atomic on POSIX file systems; a
-  failed write (a full disk) removes its temporary file.
+- Every file is written under a temporary hidden name (``.NAME.XXXX.exo-part.EXT``) in
+  its destination folder and renamed into place, which is atomic on POSIX file systems; a
+  failed write (a full disk) removes its temporary file. The writing process holds an
+  advisory ``flock`` on its temporary file while it exists, the record that it is in use.
 - An output folder is claimed for one process (:func:`claim`, an advisory ``flock`` on the
   folder, released by the kernel even when the process is killed), so two runs never write
-  into one folder; the next run into a folder removes the temporary files a killed one
-  left behind.
+  into one folder; once the claim is accepted, it removes the temporary files a killed
+  process left below the folder: those with the project's marker that no process holds,
+  never a user's file nor one a running process is writing.
 - :func:`together` writes a group of files that belong together (a run folder, a sweep's
   row and its run) as one, SIGINT and SIGTERM held back meanwhile (:func:`uninterrupted`).
 """
@@ -26,7 +28,8 @@ import numpy as np
 
 _UMASK = os.umask(0)
 os.umask(_UMASK)
-LEFTOVERS = ".*.part*"  # the temporary files of atomic_path, left only by a killed process
+MARKER = ".exo-part"  # in the name of every temporary file of atomic_path
+LEFTOVERS = f".*{MARKER}*"
 
 
 class OutputExistsError(FileExistsError):
@@ -40,9 +43,9 @@ def atomic_path(path):
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     handle, temporary = tempfile.mkstemp(
-        prefix=f".{path.stem}.", suffix=f".part{path.suffix}", dir=path.parent
+        prefix=f".{path.stem}.", suffix=f"{MARKER}{path.suffix}", dir=path.parent
     )
-    os.close(handle)
+    fcntl.flock(handle, fcntl.LOCK_EX)  # in use: no claim removes it while this process lives
     handed_over = False
     try:
         yield pathlib.Path(temporary)
@@ -51,11 +54,13 @@ def atomic_path(path):
         if group is None:
             os.replace(temporary, path)
         else:
-            group.append((temporary, path))
+            group.append((temporary, path, handle))
             handed_over = True
     finally:
-        if not handed_over and os.path.exists(temporary):
-            os.unlink(temporary)
+        if not handed_over:
+            if os.path.exists(temporary):
+                os.unlink(temporary)
+            os.close(handle)
 
 
 _GROUP = contextvars.ContextVar("group", default=None)
@@ -71,13 +76,14 @@ def together():
     try:
         with uninterrupted():
             yield
-            for temporary, path in renames:
+            for temporary, path, _ in renames:
                 os.replace(temporary, path)
     finally:
         _GROUP.reset(token)
-        for temporary, _ in renames:
+        for temporary, _, handle in renames:
             if os.path.exists(temporary):
                 os.unlink(temporary)
+            os.close(handle)
 
 
 def write_text(path, text):
@@ -106,6 +112,24 @@ def _remove(path):
         path.unlink()
 
 
+def _abandoned(path):
+    """Whether ``path`` is a temporary file of :func:`atomic_path` whose writer is gone:
+    it has the marker and no process holds its lock."""
+    if not path.is_file() or path.is_symlink() or MARKER not in path.name:
+        return False
+    try:
+        handle = os.open(path, os.O_RDONLY)
+    except OSError:
+        return False
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        return False  # a running process is writing it
+    finally:
+        os.close(handle)
+    return True
+
+
 @contextlib.contextmanager
 def claim(directory, force=False, outputs=(), keep=False):
     """Hold an output folder for this process while the block runs; yields its Path.
@@ -113,9 +137,10 @@ def claim(directory, force=False, outputs=(), keep=False):
     Refused, with an OutputExistsError naming the folder: a path that is not a folder or
     cannot be written, a folder another process holds, and one that already holds files
     unless ``force`` (then the names or globs in ``outputs``, an earlier run's results,
-    are removed first) or ``keep`` (a resumed sweep or study continues in it). Temporary
-    files a killed run left are removed. A folder the claim created and that is still
-    empty at the end is removed again.
+    are removed first) or ``keep`` (a resumed sweep or study continues in it). Once the
+    claim is accepted, the temporary files a killed process left below the folder are
+    removed (only :func:`atomic_path`'s, see :func:`_abandoned`). A folder the claim
+    created and that is still empty at the end is removed again.
     """
     directory = pathlib.Path(directory)
     if directory.exists() and not directory.is_dir():
@@ -135,10 +160,9 @@ def claim(directory, force=False, outputs=(), keep=False):
             raise OutputExistsError(
                 f"output folder '{directory}' is in use by another exo process"
             ) from None
-        for leftover in directory.rglob(LEFTOVERS):
-            _remove(leftover)
         _check_writable(directory)
-        if not created and any(directory.iterdir()) and not keep:
+        held = [entry for entry in directory.iterdir() if not _abandoned(entry)]
+        if not created and held and not keep:
             if not force:
                 raise OutputExistsError(
                     f"output folder '{directory}' already holds files; pass --force to overwrite"
@@ -146,6 +170,9 @@ def claim(directory, force=False, outputs=(), keep=False):
             for pattern in outputs:
                 for stale in directory.glob(pattern):
                     _remove(stale)
+        for leftover in directory.rglob(LEFTOVERS):
+            if _abandoned(leftover):
+                leftover.unlink()
         try:
             yield directory
         finally:
@@ -157,7 +184,7 @@ def claim(directory, force=False, outputs=(), keep=False):
 
 def _check_writable(directory):
     try:
-        handle, probe = tempfile.mkstemp(prefix=".exo.", suffix=".part", dir=directory)
+        handle, probe = tempfile.mkstemp(prefix=".exo.", suffix=MARKER, dir=directory)
         os.close(handle)
         os.unlink(probe)
     except OSError as error:
