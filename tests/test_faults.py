@@ -347,6 +347,34 @@ def test_a_resumed_study_asks_what_an_uninterrupted_one_asks(tmp_path):
     assert len(parameters(split / "trials.csv")) == 1
 
 
+def test_a_journal_cut_short_resumes_after_its_last_whole_record_and_a_binary_one_is_refused(
+    tmp_path,
+):
+    out = tmp_path / "tj"
+    assert exo("tune", "hip-gait", "--trials", "2", *SMALL_TUNE, "--out", str(out)).returncode == 0
+    journal = out / "study.journal"
+    whole = journal.read_bytes()
+    os.truncate(journal, len(whole) - 40)  # truncate -s -40: a write cut short
+    kept = whole[: whole.rstrip(b"\n").rindex(b"\n") + 1]  # the records before the torn one
+    resumed = exo("tune", "hip-gait", "--trials", "3", *SMALL_TUNE, "--resume", "--out", str(out))
+    assert resumed.returncode == 0, resumed.stderr
+    one_line(resumed, "study.journal", "torn last record")
+    assert journal.read_bytes().startswith(kept)
+    assert len(parameters(out / "trials.csv")) == 3
+    again = exo("tune", "hip-gait", "--trials", "4", *SMALL_TUNE, "--resume", "--out", str(out))
+    assert again.returncode == 0, again.stderr
+    assert again.stderr == ""  # the mended journal reads whole
+    assert len(parameters(out / "trials.csv")) == 4
+    binary = tmp_path / "binary"
+    binary.mkdir()
+    (binary / "study.journal").write_bytes(b"\x00\xff\xfe binary \x80\n\x01\x02")
+    refused = exo("tune", "hip-gait", "--trials", "2", *SMALL_TUNE, "--resume", "--out",
+                  str(binary))  # fmt: skip
+    assert refused.returncode == 2
+    one_line(refused, "study.journal", "not a readable study journal")
+    assert (binary / "study.journal").read_bytes() == b"\x00\xff\xfe binary \x80\n\x01\x02"
+
+
 def test_a_warning_of_mujoco_goes_into_the_run_not_into_the_working_folder(tmp_path):
     code = (
         "import math\n"

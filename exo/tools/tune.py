@@ -365,11 +365,46 @@ def run(study):
             journal = out / "study.journal"
             if study.resume and study.storage is None and not journal.is_file():
                 raise scenario.ScenarioError(f"--resume: '{out}' holds no study to continue")
+            if study.storage is None and journal.is_file():
+                mend_journal(journal)
             url = study.storage or JournalStorage(JournalFileBackend(str(journal)))
             stored = _study(url, f"exo-tune-{study.scenario}", signature, study.resume, study.force)
             return _optimise(study, the_plan, stored, pool, out)
     finally:
         pool.close()
+
+
+def mend_journal(journal):
+    """Check a study journal (one JSON record a line) before Optuna reads it: a torn last
+    record (a write cut short by a full disk or a kill) is cut away with a one-line notice,
+    so a resume appends after the last whole record; anything else unreadable is refused."""
+    data = journal.read_bytes()
+    lines = data.split(b"\n")  # the last item: what follows the last newline ("" if none)
+    whole = 0
+    for number, line in enumerate(lines, start=1):
+        last = number == len(lines)
+        if last and not line:
+            return
+        try:
+            record = json.loads(line.decode("utf-8"))
+            readable = isinstance(record, dict) and not last
+        except (UnicodeDecodeError, json.JSONDecodeError):
+            readable = False
+        if readable:
+            whole += len(line) + 1
+            continue
+        torn = number >= len(lines) - 1 and whole > 0 and line.startswith(b"{")
+        if not torn:
+            raise scenario.ScenarioError(
+                f"--resume: '{journal}' is not a readable study journal (record {number}); "
+                "use another --out, or --force to start anew"
+            )
+        with open(journal, "r+b") as handle:
+            handle.truncate(whole)
+        print(f"exo: notice: '{journal}': dropped its torn last record ({len(data) - whole} "
+              "bytes, a write cut short); resuming from the records before it",
+              file=sys.stderr)  # fmt: skip
+        return
 
 
 def _optimise(study, the_plan, stored, pool, out):
