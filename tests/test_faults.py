@@ -375,6 +375,31 @@ def test_a_journal_cut_short_resumes_after_its_last_whole_record_and_a_binary_on
     assert (binary / "study.journal").read_bytes() == b"\x00\xff\xfe binary \x80\n\x01\x02"
 
 
+@pytest.mark.parametrize("number", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_study_stopped_during_its_default_trial_runs_the_defaults_on_resume(tmp_path, number):
+    longer = [a if a != "duration=1.6" else "duration=4" for a in SMALL_TUNE]
+    whole, split = tmp_path / "whole", tmp_path / "split"
+    assert exo("tune", "hip-gait", "--trials", "2", *longer, "--out", str(whole)).returncode == 0
+    process = start("tune", "hip-gait", "--trials", "2", *longer, "--out", str(split))
+    journal = split / "study.journal"
+    wait_for(lambda: journal.is_file() and b'"op_code":6' in journal.read_bytes())  # asked
+    process.send_signal(number)
+    _, stderr = process.communicate(timeout=120)
+    assert process.returncode in (130, 143), stderr
+    assert not (split / "trials.csv").exists()  # stopped during trial 0, before it finished
+    resumed = exo("tune", "hip-gait", "--trials", "2", *longer, "--resume", "--out", str(split))
+    assert resumed.returncode == 0, resumed.stderr
+    assert parameters(split / "trials.csv") == parameters(whole / "trials.csv")
+    from exo.sim import scenario
+
+    controller = scenario.load("hip-gait").controller  # the scenario's own gains
+    first = parameters(split / "trials.csv")[0]
+    assert tuple(map(float, first)) == (
+        controller.smc.lambda1,
+        controller.observer.gain_delay_product,
+    )
+
+
 def test_a_warning_of_mujoco_goes_into_the_run_not_into_the_working_folder(tmp_path):
     code = (
         "import math\n"

@@ -12,8 +12,9 @@ mean over the conditions of
 
 The study lives in ``DIR/study.journal`` (or a database URL), so an interrupted study
 resumes without repeating finished trials and several drivers can share it. The defaults
-are enqueued as the first trial; trials are asked and told one after another, so a seed
-gives the same study on a local pool and on Dask.
+are enqueued as the first trial, by name (a user attr), so a resume queues them again when
+that trial was interrupted; trials are asked and told one after another, so a seed gives
+the same study on a local pool and on Dask.
 
 Outputs: ``best.toml`` (the base scenario with the best gains, for ``exo run``),
 ``trials.csv``, ``history.png``, ``comparison.png`` (default against tuned gains on the
@@ -302,6 +303,7 @@ def _study(storage, name, signature, resume, force):
     else:
         study.set_user_attr("signature", signature)
     for stale in study.get_trials(states=(optuna.trial.TrialState.RUNNING,)):
+        study._storage.set_trial_user_attr(stale._trial_id, INTERRUPTED, True)
         study.tell(stale.number, state=optuna.trial.TrialState.FAIL)  # interrupted earlier
     return study
 
@@ -407,6 +409,24 @@ def mend_journal(journal):
         return
 
 
+DEFAULTS_TRIAL = "defaults"  # the user attr naming the trial of the scenario's own values
+INTERRUPTED = "interrupted"  # the user attr of a trial a killed or interrupted driver left
+
+
+def _queue_defaults(stored, defaults):
+    """Queue the trial of the scenario's own values unless the study holds it already (or a
+    genuine failure of it): by name, so a trial 0 interrupted before it finished is run
+    again on resume."""
+    import optuna
+
+    for t in stored.get_trials(deepcopy=False):
+        if t.user_attrs.get(DEFAULTS_TRIAL) and not (
+            t.state == optuna.trial.TrialState.FAIL and t.user_attrs.get(INTERRUPTED)
+        ):
+            return
+    stored.enqueue_trial(defaults, user_attrs={DEFAULTS_TRIAL: True})
+
+
 def _optimise(study, the_plan, stored, pool, out):
     """Run the trials the Optuna study ``stored`` still lacks, then compare the best
     against the defaults; writes every output and returns the summary."""
@@ -414,8 +434,8 @@ def _optimise(study, the_plan, stored, pool, out):
 
     complete = optuna.trial.TrialState.COMPLETE
     defaults = _default_params(the_plan.tuned_raw, the_plan.space)
-    if defaults is not None and not stored.trials:
-        stored.enqueue_trial(defaults)
+    if defaults is not None:
+        _queue_defaults(stored, defaults)
     started = time.perf_counter()
     done, new = _ask_and_tell(study, the_plan, stored, pool, out)
     elapsed = time.perf_counter() - started
