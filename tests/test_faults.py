@@ -109,6 +109,18 @@ def test_unusable_scenarios_and_outputs_exit_2_in_one_line(tmp_path):
     assert blocker.read_text() == "not a folder"
 
 
+def test_a_sensor_delay_shorter_than_one_step_is_refused_naming_the_step(tmp_path):
+    out = tmp_path / "run"
+    result = exo("run", "hip-gait", "--set", "timestep=0.001", "--set", "sensor.delay=0.0005",
+                 "--out", str(out))  # fmt: skip
+    assert result.returncode == 2
+    one_line(result, "sensor.delay = 0.0005", "timestep = 0.001")
+    assert not out.exists()
+    one_step = exo("run", "paper-bench", "--set", "duration=0.1", "--set", "timestep=0.001",
+                   "--set", "sensor.delay=0.001", "--out", str(out))  # fmt: skip
+    assert one_step.returncode == 0, one_step.stderr
+
+
 def test_a_saved_scenario_with_an_override_runs_as_the_builtin_does(tmp_path):
     first = tmp_path / "first"
     assert exo("run", "hip-gait", "--set", "duration=2.35", "--out", str(first)).returncode == 0

@@ -303,6 +303,11 @@ class Scenario(_Section):
                 f"controller.control_period = {controller.control_period} s must be a whole "
                 f"number of physics steps (timestep = {self.timestep} s)"
             )
+        if 0 < self.sensor.delay < self.timestep * (1 - 1e-9):  # it would become one step
+            raise ValueError(
+                f"sensor.delay = {self.sensor.delay} s is shorter than one physics step "
+                f"(timestep = {self.timestep} s): use 0 or at least {self.timestep} s"
+            )
         nominal = controller.nominal
         for name in ("inertia", "leg_mass_scale"):
             if getattr(nominal, name) is None:
