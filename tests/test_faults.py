@@ -121,6 +121,23 @@ def test_a_sensor_delay_shorter_than_one_step_is_refused_naming_the_step(tmp_pat
     assert one_step.returncode == 0, one_step.stderr
 
 
+def test_an_empty_scenario_file_and_an_unnamed_output_are_refused_in_one_line(tmp_path):
+    empty = tmp_path / "empty.toml"
+    empty.write_text("# nothing set\n")
+    result = exo("run", str(empty), "--out", str(tmp_path / "r"))
+    assert result.returncode == 2
+    one_line(result, str(empty), "empty")
+    assert not (tmp_path / "r").exists()
+    work = tmp_path / "work"
+    work.mkdir()
+    for command in (["run", "paper-bench", "--set", "duration=0.1"],
+                    ["sweep", "paper-bench", "--grid", "sensor.delay=0.1"]):  # fmt: skip
+        result = exo(*command, "--out", "", cwd=work)
+        assert result.returncode == 2
+        one_line(result, "--out ''")
+        assert list(work.iterdir()) == []
+
+
 def test_a_saved_scenario_with_an_override_runs_as_the_builtin_does(tmp_path):
     first = tmp_path / "first"
     assert exo("run", "hip-gait", "--set", "duration=2.35", "--out", str(first)).returncode == 0

@@ -571,7 +571,7 @@ def load_raw(name_or_path):
                 f"unknown scenario '{name_or_path}' (built-in: {known}; or a .toml file)"
             )
     try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ScenarioError(f"scenario file '{path}' does not exist") from None
     except UnicodeDecodeError:
@@ -580,6 +580,9 @@ def load_raw(name_or_path):
         raise ScenarioError(f"scenario file '{path}' cannot be read ({error.strerror})") from None
     except tomllib.TOMLDecodeError as error:
         raise ScenarioError(f"scenario file '{path}' is not valid TOML: {error}") from None
+    if not raw:
+        raise ScenarioError(f"scenario file '{path}' is empty: it sets no key, not even domain")
+    return raw
 
 
 def parse_assignment(assignment):

@@ -583,6 +583,8 @@ def main(argv=None):
 
     simulation.quiet_mujoco_warnings()  # into each run's warnings, not MUJOCO_LOG.TXT
     try:
+        if getattr(args, "out", None) is not None and not args.out.strip():
+            raise scenario.ScenarioError(f"--out '{args.out}': name the output")
         return args.handler(args)
     except (scenario.ScenarioError, files.OutputExistsError) as error:
         print(f"exo: error: {error}", file=sys.stderr)
