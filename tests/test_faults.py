@@ -138,6 +138,29 @@ def test_an_empty_scenario_file_and_an_unnamed_output_are_refused_in_one_line(tm
         assert list(work.iterdir()) == []
 
 
+@pytest.mark.parametrize(
+    ("option", "named"),
+    [(["--storage", "bogus://x"], "--storage 'bogus://x'"), (["--seed", "-1"], "--seed")],
+)
+def test_a_bad_storage_or_seed_exits_2_in_one_line(tmp_path, option, named):
+    out = tmp_path / "out"
+    result = exo("tune", "hip-gait", "--trials", "1", *SMALL_TUNE, *option, "--out", str(out))
+    assert result.returncode == 2
+    one_line(result, named)
+    assert not out.exists()
+
+
+def test_a_large_seed_tunes_and_repeats(tmp_path):
+    """seed x 1000003 beyond 2**32 (numpy's seed range) from 4295 up."""
+    first, second = tmp_path / "first", tmp_path / "second"
+    for out in (first, second):
+        result = exo("tune", "hip-gait", "--trials", "2", *SMALL_TUNE, "--seed", "4295", "--out",
+                     str(out))  # fmt: skip
+        assert result.returncode == 0, result.stderr
+    assert parameters(first / "trials.csv") == parameters(second / "trials.csv")
+    assert len(set(parameters(first / "trials.csv"))) == 2
+
+
 def test_a_saved_scenario_with_an_override_runs_as_the_builtin_does(tmp_path):
     first = tmp_path / "first"
     assert exo("run", "hip-gait", "--set", "duration=2.35", "--out", str(first)).returncode == 0

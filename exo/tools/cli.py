@@ -240,6 +240,8 @@ def command_tune(args):
     weights = _penalties(args.penalty)
     if args.trials < 1:
         raise scenario.ScenarioError(f"--trials must be at least 1, got {args.trials}")
+    if args.seed < 0:
+        raise scenario.ScenarioError(f"--seed must be at least 0, got {args.seed}")
     study = tune.Study(
         scenario=args.scenario, trials=args.trials, out=args.out,
         assignments=tuple(args.assignments), params=tuple(args.param),

@@ -265,10 +265,21 @@ def sampler(name, seed, completed):
     from (seed, completed), so a resumed study asks what an uninterrupted one would."""
     import optuna
 
-    trial_seed = seed * 1_000_003 + completed
+    trial_seed = (seed * 1_000_003 + completed) % 2**32  # numpy's seeds are 32-bit
     if name == "cmaes":
         return optuna.samplers.CmaEsSampler(seed=trial_seed, warn_independent_sampling=False)
     return optuna.samplers.TPESampler(seed=trial_seed, multivariate=True)
+
+
+def _check_storage(url):
+    """Refuse an Optuna storage URL that cannot be opened, in one line."""
+    import optuna
+
+    try:
+        optuna.storages.get_storage(url)
+    except Exception as error:  # noqa: BLE001 - any dialect, driver or connection failure
+        reason = (str(error).strip().splitlines() or [type(error).__name__])[0]
+        raise scenario.ScenarioError(f"--storage '{url}' cannot be opened: {reason}") from None
 
 
 def _study(storage, name, signature, resume, force):
@@ -353,6 +364,8 @@ TUNE_OUTPUTS = ("best.toml", "trials.csv", "history.png", "comparison.png", "sum
 def run(study):
     """Run the Study ``study``; returns the summary dict. See the module docstring."""
     the_plan = plan(study)
+    if study.storage is not None:
+        _check_storage(study.storage)
     signature = {
         "scenario": the_plan.tuned_raw, "conditions": list(study.conditions), "search space": [
             [p.key, p.low, p.high, p.log] for p in the_plan.space], "objective": study.weights,
