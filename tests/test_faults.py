@@ -452,6 +452,18 @@ def test_a_study_stopped_during_its_default_trial_runs_the_defaults_on_resume(tm
     )
 
 
+def test_a_resume_breaks_the_journal_lock_a_killed_driver_left(tmp_path):
+    out = tmp_path / "study"
+    assert exo("tune", "hip-gait", "--trials", "1", *SMALL_TUNE, "--out", str(out)).returncode == 0
+    lock = out / "study.journal.lock"
+    os.symlink(out / "study.journal", lock)  # as Optuna's lock is, held when SIGKILL came
+    resumed = exo("tune", "hip-gait", "--trials", "2", *SMALL_TUNE, "--resume", "--out", str(out))
+    assert resumed.returncode == 0, resumed.stderr
+    assert resumed.stderr == ""  # no wait on the lock, no "Forcibly releasing the lock file"
+    assert not os.path.lexists(lock)
+    assert len(parameters(out / "trials.csv")) == 2
+
+
 def test_a_warning_of_mujoco_goes_into_the_run_not_into_the_working_folder(tmp_path):
     code = (
         "import math\n"

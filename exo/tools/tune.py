@@ -375,18 +375,33 @@ def run(study):
     try:
         with files.claim(study.out, study.force, TUNE_OUTPUTS, keep=study.resume) as out:
             from optuna.storages import JournalStorage
-            from optuna.storages.journal import JournalFileBackend
 
             journal = out / "study.journal"
             if study.resume and study.storage is None and not journal.is_file():
                 raise scenario.ScenarioError(f"--resume: '{out}' holds no study to continue")
             if study.storage is None and journal.is_file():
                 mend_journal(journal)
-            url = study.storage or JournalStorage(JournalFileBackend(str(journal)))
+                # the claim excludes every other driver: a lock left is a killed one's
+                pathlib.Path(f"{journal}.lock").unlink(missing_ok=True)
+            url = study.storage or JournalStorage(_journal_backend(journal))
             stored = _study(url, f"exo-tune-{study.scenario}", signature, study.resume, study.force)
             return _optimise(study, the_plan, stored, pool, out)
     finally:
         pool.close()
+
+
+def _journal_backend(journal):
+    """Optuna's journal file backend, each append made whole: SIGINT and SIGTERM are held
+    back while its lock file is held and a record written, so Ctrl-C leaves neither a
+    stale lock (which a resume would wait out) nor a torn record."""
+    from optuna.storages.journal import JournalFileBackend
+
+    class Journal(JournalFileBackend):
+        def append_logs(self, logs):
+            with files.uninterrupted():
+                super().append_logs(logs)
+
+    return Journal(str(journal))
 
 
 def mend_journal(journal):
