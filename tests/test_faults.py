@@ -109,6 +109,58 @@ def test_unusable_scenarios_and_outputs_exit_2_in_one_line(tmp_path):
     assert blocker.read_text() == "not a folder"
 
 
+def test_a_sensor_delay_shorter_than_one_step_is_refused_naming_the_step(tmp_path):
+    out = tmp_path / "run"
+    result = exo("run", "hip-gait", "--set", "timestep=0.001", "--set", "sensor.delay=0.0005",
+                 "--out", str(out))  # fmt: skip
+    assert result.returncode == 2
+    one_line(result, "sensor.delay = 0.0005", "timestep = 0.001")
+    assert not out.exists()
+    one_step = exo("run", "paper-bench", "--set", "duration=0.1", "--set", "timestep=0.001",
+                   "--set", "sensor.delay=0.001", "--out", str(out))  # fmt: skip
+    assert one_step.returncode == 0, one_step.stderr
+
+
+def test_an_empty_scenario_file_and_an_unnamed_output_are_refused_in_one_line(tmp_path):
+    empty = tmp_path / "empty.toml"
+    empty.write_text("# nothing set\n")
+    result = exo("run", str(empty), "--out", str(tmp_path / "r"))
+    assert result.returncode == 2
+    one_line(result, str(empty), "empty")
+    assert not (tmp_path / "r").exists()
+    work = tmp_path / "work"
+    work.mkdir()
+    for command in (["run", "paper-bench", "--set", "duration=0.1"],
+                    ["sweep", "paper-bench", "--grid", "sensor.delay=0.1"]):  # fmt: skip
+        result = exo(*command, "--out", "", cwd=work)
+        assert result.returncode == 2
+        one_line(result, "--out ''")
+        assert list(work.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    ("option", "named"),
+    [(["--storage", "bogus://x"], "--storage 'bogus://x'"), (["--seed", "-1"], "--seed")],
+)
+def test_a_bad_storage_or_seed_exits_2_in_one_line(tmp_path, option, named):
+    out = tmp_path / "out"
+    result = exo("tune", "hip-gait", "--trials", "1", *SMALL_TUNE, *option, "--out", str(out))
+    assert result.returncode == 2
+    one_line(result, named)
+    assert not out.exists()
+
+
+def test_a_large_seed_tunes_and_repeats(tmp_path):
+    """seed x 1000003 beyond 2**32 (numpy's seed range) from 4295 up."""
+    first, second = tmp_path / "first", tmp_path / "second"
+    for out in (first, second):
+        result = exo("tune", "hip-gait", "--trials", "2", *SMALL_TUNE, "--seed", "4295", "--out",
+                     str(out))  # fmt: skip
+        assert result.returncode == 0, result.stderr
+    assert parameters(first / "trials.csv") == parameters(second / "trials.csv")
+    assert len(set(parameters(first / "trials.csv"))) == 2
+
+
 def test_a_saved_scenario_with_an_override_runs_as_the_builtin_does(tmp_path):
     first = tmp_path / "first"
     assert exo("run", "hip-gait", "--set", "duration=2.35", "--out", str(first)).returncode == 0
@@ -177,6 +229,30 @@ def test_the_next_run_cleans_what_a_killed_one_left_and_force_drops_stale_output
     assert listing(out) == RUN_FILES  # no plot.png of the earlier run beside the new trace
 
 
+def test_claiming_a_folder_removes_only_temporaries_the_project_left_and_only_once_accepted(
+    tmp_path,
+):
+    t = tmp_path / "t"
+    (t / "a").mkdir(parents=True)
+    (t / "a" / ".holiday.part1.rar").write_text("x\n")
+    (t / "n.txt").write_text("x\n")
+    refused = exo("run", "hip-gait", "--out", str(t))
+    assert refused.returncode == 2
+    one_line(refused, str(t), "--force")
+    assert (t / "a" / ".holiday.part1.rar").read_text() == "x\n"
+    job = t / "job"  # a video in progress below a folder another run claims
+    process = start("run", "hip-gait", "--set", "duration=6", "--video", "--out", str(job))
+    wait_for(lambda: job.is_dir() and any(job.glob(".video.*")))
+    forced = exo("run", "hip-gait", "--set", "duration=0.2", "--force", "--out", str(t))
+    assert forced.returncode == 0, forced.stderr
+    assert any(job.glob(".video.*"))  # the running job's temporary video is left alone
+    _, stderr = process.communicate(timeout=300)
+    assert process.returncode == 0, stderr
+    assert listing(job) == RUN_FILES | {"video.mp4"}
+    assert (t / "a" / ".holiday.part1.rar").read_text() == "x\n"
+    assert (t / "n.txt").read_text() == "x\n"
+
+
 def test_a_full_disk_leaves_no_partial_file(tmp_path):
     if not ROOT or shutil.which("mount") is None:
         pytest.skip("mounting a small tmpfs needs root")
@@ -197,6 +273,45 @@ def test_a_full_disk_leaves_no_partial_file(tmp_path):
         one_line(result, "cannot be written")
     finally:
         subprocess.run(["umount", str(disk)])
+
+
+@pytest.fixture
+def nearly_full_disk(tmp_path):
+    """A 2 MB tmpfs with 236 kB left: room for a run folder, not for its video."""
+    if not ROOT or shutil.which("mount") is None:
+        pytest.skip("mounting a small tmpfs needs root")
+    disk = tmp_path / "full"
+    disk.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=2M", "tmpfs", str(disk)]).returncode:
+        pytest.skip("this machine does not allow mounting a tmpfs")
+    try:
+        with open(disk / "f", "wb") as filler:
+            filler.write(bytes(1810 * 1024))
+        yield disk
+    finally:
+        subprocess.run(["umount", str(disk)])
+
+
+def test_a_video_the_disk_cannot_hold_exits_4_naming_it_and_leaves_no_partial_file(
+    nearly_full_disk,
+):
+    out = nearly_full_disk / "r"
+    result = exo("run", "hip-gait", "--set", "duration=1", "--video", "--out", str(out))
+    assert result.returncode == 4, result.stderr
+    one_line(result, str(out / "video.mp4"), "No space left on device")
+    assert listing(out) == RUN_FILES  # the run's files are kept, no video.mp4
+    assert hidden(out) == []
+    rendered = exo("render", str(out))
+    assert rendered.returncode == 4, rendered.stderr
+    one_line(rendered, str(out / "video.mp4"))
+    assert listing(out) == RUN_FILES
+    assert hidden(out) == []
+    (nearly_full_disk / "f").unlink()  # with room, the same folder renders whole
+    rendered = exo("render", str(out))
+    assert rendered.returncode == 0, rendered.stderr
+    import imageio_ffmpeg
+
+    assert imageio_ffmpeg.count_frames_and_secs(str(out / "video.mp4"))[0] == 30
 
 
 @pytest.mark.parametrize(
@@ -282,6 +397,71 @@ def test_a_resumed_study_asks_what_an_uninterrupted_one_asks(tmp_path):
     forced = exo("tune", "hip-gait", "--trials", "1", *other, "--force", "--out", str(split))
     assert forced.returncode == 0, forced.stderr
     assert len(parameters(split / "trials.csv")) == 1
+
+
+def test_a_journal_cut_short_resumes_after_its_last_whole_record_and_a_binary_one_is_refused(
+    tmp_path,
+):
+    out = tmp_path / "tj"
+    assert exo("tune", "hip-gait", "--trials", "2", *SMALL_TUNE, "--out", str(out)).returncode == 0
+    journal = out / "study.journal"
+    whole = journal.read_bytes()
+    os.truncate(journal, len(whole) - 40)  # truncate -s -40: a write cut short
+    kept = whole[: whole.rstrip(b"\n").rindex(b"\n") + 1]  # the records before the torn one
+    resumed = exo("tune", "hip-gait", "--trials", "3", *SMALL_TUNE, "--resume", "--out", str(out))
+    assert resumed.returncode == 0, resumed.stderr
+    one_line(resumed, "study.journal", "torn last record")
+    assert journal.read_bytes().startswith(kept)
+    assert len(parameters(out / "trials.csv")) == 3
+    again = exo("tune", "hip-gait", "--trials", "4", *SMALL_TUNE, "--resume", "--out", str(out))
+    assert again.returncode == 0, again.stderr
+    assert again.stderr == ""  # the mended journal reads whole
+    assert len(parameters(out / "trials.csv")) == 4
+    binary = tmp_path / "binary"
+    binary.mkdir()
+    (binary / "study.journal").write_bytes(b"\x00\xff\xfe binary \x80\n\x01\x02")
+    refused = exo("tune", "hip-gait", "--trials", "2", *SMALL_TUNE, "--resume", "--out",
+                  str(binary))  # fmt: skip
+    assert refused.returncode == 2
+    one_line(refused, "study.journal", "not a readable study journal")
+    assert (binary / "study.journal").read_bytes() == b"\x00\xff\xfe binary \x80\n\x01\x02"
+
+
+@pytest.mark.parametrize("number", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_study_stopped_during_its_default_trial_runs_the_defaults_on_resume(tmp_path, number):
+    longer = [a if a != "duration=1.6" else "duration=4" for a in SMALL_TUNE]
+    whole, split = tmp_path / "whole", tmp_path / "split"
+    assert exo("tune", "hip-gait", "--trials", "2", *longer, "--out", str(whole)).returncode == 0
+    process = start("tune", "hip-gait", "--trials", "2", *longer, "--out", str(split))
+    journal = split / "study.journal"
+    wait_for(lambda: journal.is_file() and b'"op_code":6' in journal.read_bytes())  # asked
+    process.send_signal(number)
+    _, stderr = process.communicate(timeout=120)
+    assert process.returncode in (130, 143), stderr
+    assert not (split / "trials.csv").exists()  # stopped during trial 0, before it finished
+    resumed = exo("tune", "hip-gait", "--trials", "2", *longer, "--resume", "--out", str(split))
+    assert resumed.returncode == 0, resumed.stderr
+    assert parameters(split / "trials.csv") == parameters(whole / "trials.csv")
+    from exo.sim import scenario
+
+    controller = scenario.load("hip-gait").controller  # the scenario's own gains
+    first = parameters(split / "trials.csv")[0]
+    assert tuple(map(float, first)) == (
+        controller.smc.lambda1,
+        controller.observer.gain_delay_product,
+    )
+
+
+def test_a_resume_breaks_the_journal_lock_a_killed_driver_left(tmp_path):
+    out = tmp_path / "study"
+    assert exo("tune", "hip-gait", "--trials", "1", *SMALL_TUNE, "--out", str(out)).returncode == 0
+    lock = out / "study.journal.lock"
+    os.symlink(out / "study.journal", lock)  # as Optuna's lock is, held when SIGKILL came
+    resumed = exo("tune", "hip-gait", "--trials", "2", *SMALL_TUNE, "--resume", "--out", str(out))
+    assert resumed.returncode == 0, resumed.stderr
+    assert resumed.stderr == ""  # no wait on the lock, no "Forcibly releasing the lock file"
+    assert not os.path.lexists(lock)
+    assert len(parameters(out / "trials.csv")) == 2
 
 
 def test_a_warning_of_mujoco_goes_into_the_run_not_into_the_working_folder(tmp_path):

@@ -303,6 +303,11 @@ class Scenario(_Section):
                 f"controller.control_period = {controller.control_period} s must be a whole "
                 f"number of physics steps (timestep = {self.timestep} s)"
             )
+        if 0 < self.sensor.delay < self.timestep * (1 - 1e-9):  # it would become one step
+            raise ValueError(
+                f"sensor.delay = {self.sensor.delay} s is shorter than one physics step "
+                f"(timestep = {self.timestep} s): use 0 or at least {self.timestep} s"
+            )
         nominal = controller.nominal
         for name in ("inertia", "leg_mass_scale"):
             if getattr(nominal, name) is None:
@@ -566,7 +571,7 @@ def load_raw(name_or_path):
                 f"unknown scenario '{name_or_path}' (built-in: {known}; or a .toml file)"
             )
     try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ScenarioError(f"scenario file '{path}' does not exist") from None
     except UnicodeDecodeError:
@@ -575,6 +580,9 @@ def load_raw(name_or_path):
         raise ScenarioError(f"scenario file '{path}' cannot be read ({error.strerror})") from None
     except tomllib.TOMLDecodeError as error:
         raise ScenarioError(f"scenario file '{path}' is not valid TOML: {error}") from None
+    if not raw:
+        raise ScenarioError(f"scenario file '{path}' is empty: it sets no key, not even domain")
+    return raw
 
 
 def parse_assignment(assignment):

@@ -93,7 +93,7 @@ def _render(run_dir, path, args):
         frames = video.render_run_folder(
             run_dir, path, args.width, args.height, args.fps, args.camera, args.overlay
         )
-    except video.RenderingError as failure:
+    except (video.RenderingError, video.VideoWriteError) as failure:
         raise RenderingFailed(str(failure)) from None
     return frames
 
@@ -240,6 +240,8 @@ def command_tune(args):
     weights = _penalties(args.penalty)
     if args.trials < 1:
         raise scenario.ScenarioError(f"--trials must be at least 1, got {args.trials}")
+    if args.seed < 0:
+        raise scenario.ScenarioError(f"--seed must be at least 0, got {args.seed}")
     study = tune.Study(
         scenario=args.scenario, trials=args.trials, out=args.out,
         assignments=tuple(args.assignments), params=tuple(args.param),
@@ -583,6 +585,8 @@ def main(argv=None):
 
     simulation.quiet_mujoco_warnings()  # into each run's warnings, not MUJOCO_LOG.TXT
     try:
+        if getattr(args, "out", None) is not None and not args.out.strip():
+            raise scenario.ScenarioError(f"--out '{args.out}': name the output")
         return args.handler(args)
     except (scenario.ScenarioError, files.OutputExistsError) as error:
         print(f"exo: error: {error}", file=sys.stderr)

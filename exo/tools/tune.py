@@ -12,8 +12,9 @@ mean over the conditions of
 
 The study lives in ``DIR/study.journal`` (or a database URL), so an interrupted study
 resumes without repeating finished trials and several drivers can share it. The defaults
-are enqueued as the first trial; trials are asked and told one after another, so a seed
-gives the same study on a local pool and on Dask.
+are enqueued as the first trial, by name (a user attr), so a resume queues them again when
+that trial was interrupted; trials are asked and told one after another, so a seed gives
+the same study on a local pool and on Dask.
 
 Outputs: ``best.toml`` (the base scenario with the best gains, for ``exo run``),
 ``trials.csv``, ``history.png``, ``comparison.png`` (default against tuned gains on the
@@ -264,10 +265,21 @@ def sampler(name, seed, completed):
     from (seed, completed), so a resumed study asks what an uninterrupted one would."""
     import optuna
 
-    trial_seed = seed * 1_000_003 + completed
+    trial_seed = (seed * 1_000_003 + completed) % 2**32  # numpy's seeds are 32-bit
     if name == "cmaes":
         return optuna.samplers.CmaEsSampler(seed=trial_seed, warn_independent_sampling=False)
     return optuna.samplers.TPESampler(seed=trial_seed, multivariate=True)
+
+
+def _check_storage(url):
+    """Refuse an Optuna storage URL that cannot be opened, in one line."""
+    import optuna
+
+    try:
+        optuna.storages.get_storage(url)
+    except Exception as error:  # noqa: BLE001 - any dialect, driver or connection failure
+        reason = (str(error).strip().splitlines() or [type(error).__name__])[0]
+        raise scenario.ScenarioError(f"--storage '{url}' cannot be opened: {reason}") from None
 
 
 def _study(storage, name, signature, resume, force):
@@ -302,6 +314,7 @@ def _study(storage, name, signature, resume, force):
     else:
         study.set_user_attr("signature", signature)
     for stale in study.get_trials(states=(optuna.trial.TrialState.RUNNING,)):
+        study._storage.set_trial_user_attr(stale._trial_id, INTERRUPTED, True)
         study.tell(stale.number, state=optuna.trial.TrialState.FAIL)  # interrupted earlier
     return study
 
@@ -351,6 +364,8 @@ TUNE_OUTPUTS = ("best.toml", "trials.csv", "history.png", "comparison.png", "sum
 def run(study):
     """Run the Study ``study``; returns the summary dict. See the module docstring."""
     the_plan = plan(study)
+    if study.storage is not None:
+        _check_storage(study.storage)
     signature = {
         "scenario": the_plan.tuned_raw, "conditions": list(study.conditions), "search space": [
             [p.key, p.low, p.high, p.log] for p in the_plan.space], "objective": study.weights,
@@ -360,16 +375,84 @@ def run(study):
     try:
         with files.claim(study.out, study.force, TUNE_OUTPUTS, keep=study.resume) as out:
             from optuna.storages import JournalStorage
-            from optuna.storages.journal import JournalFileBackend
 
             journal = out / "study.journal"
             if study.resume and study.storage is None and not journal.is_file():
                 raise scenario.ScenarioError(f"--resume: '{out}' holds no study to continue")
-            url = study.storage or JournalStorage(JournalFileBackend(str(journal)))
+            if study.storage is None and journal.is_file():
+                mend_journal(journal)
+                # the claim excludes every other driver: a lock left is a killed one's
+                pathlib.Path(f"{journal}.lock").unlink(missing_ok=True)
+            url = study.storage or JournalStorage(_journal_backend(journal))
             stored = _study(url, f"exo-tune-{study.scenario}", signature, study.resume, study.force)
             return _optimise(study, the_plan, stored, pool, out)
     finally:
         pool.close()
+
+
+def _journal_backend(journal):
+    """Optuna's journal file backend, each append made whole: SIGINT and SIGTERM are held
+    back while its lock file is held and a record written, so Ctrl-C leaves neither a
+    stale lock (which a resume would wait out) nor a torn record."""
+    from optuna.storages.journal import JournalFileBackend
+
+    class Journal(JournalFileBackend):
+        def append_logs(self, logs):
+            with files.uninterrupted():
+                super().append_logs(logs)
+
+    return Journal(str(journal))
+
+
+def mend_journal(journal):
+    """Check a study journal (one JSON record a line) before Optuna reads it: a torn last
+    record (a write cut short by a full disk or a kill) is cut away with a one-line notice,
+    so a resume appends after the last whole record; anything else unreadable is refused."""
+    data = journal.read_bytes()
+    lines = data.split(b"\n")  # the last item: what follows the last newline ("" if none)
+    whole = 0
+    for number, line in enumerate(lines, start=1):
+        last = number == len(lines)
+        if last and not line:
+            return
+        try:
+            record = json.loads(line.decode("utf-8"))
+            readable = isinstance(record, dict) and not last
+        except (UnicodeDecodeError, json.JSONDecodeError):
+            readable = False
+        if readable:
+            whole += len(line) + 1
+            continue
+        torn = number >= len(lines) - 1 and whole > 0 and line.startswith(b"{")
+        if not torn:
+            raise scenario.ScenarioError(
+                f"--resume: '{journal}' is not a readable study journal (record {number}); "
+                "use another --out, or --force to start anew"
+            )
+        with open(journal, "r+b") as handle:
+            handle.truncate(whole)
+        print(f"exo: notice: '{journal}': dropped its torn last record ({len(data) - whole} "
+              "bytes, a write cut short); resuming from the records before it",
+              file=sys.stderr)  # fmt: skip
+        return
+
+
+DEFAULTS_TRIAL = "defaults"  # the user attr naming the trial of the scenario's own values
+INTERRUPTED = "interrupted"  # the user attr of a trial a killed or interrupted driver left
+
+
+def _queue_defaults(stored, defaults):
+    """Queue the trial of the scenario's own values unless the study holds it already (or a
+    genuine failure of it): by name, so a trial 0 interrupted before it finished is run
+    again on resume."""
+    import optuna
+
+    for t in stored.get_trials(deepcopy=False):
+        if t.user_attrs.get(DEFAULTS_TRIAL) and not (
+            t.state == optuna.trial.TrialState.FAIL and t.user_attrs.get(INTERRUPTED)
+        ):
+            return
+    stored.enqueue_trial(defaults, user_attrs={DEFAULTS_TRIAL: True})
 
 
 def _optimise(study, the_plan, stored, pool, out):
@@ -379,8 +462,8 @@ def _optimise(study, the_plan, stored, pool, out):
 
     complete = optuna.trial.TrialState.COMPLETE
     defaults = _default_params(the_plan.tuned_raw, the_plan.space)
-    if defaults is not None and not stored.trials:
-        stored.enqueue_trial(defaults)
+    if defaults is not None:
+        _queue_defaults(stored, defaults)
     started = time.perf_counter()
     done, new = _ask_and_tell(study, the_plan, stored, pool, out)
     elapsed = time.perf_counter() - started
