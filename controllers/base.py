@@ -5,8 +5,9 @@ A controller's step is a ``@kernel`` with one signature for all of them::
     step(gains, state, t, measured, reference, pose) -> (valve_current V, theta_hat rad,
                                                          load_torque N m)
 
-``measured`` is the late (and noisy) (angle rad, velocity rad/s, load pressure Pa) the
-sensors report; ``reference`` the hip reference and its first three derivatives (rad,
+``measured`` is the late (and noisy) (angle rad, velocity rad/s, load pressure Pa, P1 Pa,
+P2 Pa) the sensors report, the chamber pressures NaN where the servo has none;
+``reference`` the hip reference and its first three derivatives (rad,
 rad/s, rad/s^2, rad/s^3); ``pose`` the wearer's knee and ankle references with two
 derivatives each (rad, rad/s, rad/s^2), which the leg's load model needs. ``theta_hat`` is
 the angle the controller acts on and ``load_torque`` its model of the leg's load, both

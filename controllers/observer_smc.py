@@ -3,18 +3,22 @@
 Each step the SMC (:mod:`exo.controllers.smc`) computes the valve current from the observer's
 estimate of (angle, velocity, load pressure) and the load model's inertia and load at that
 estimate; the observer (:mod:`exo.controllers.observer`) then advances its estimate with that
-current and the late angle measurement.
+current and the late angle measurement. With a belief in the two-chamber servo both do so
+through its chambers (:mod:`exo.controllers.chambers`); with a belief in seal friction its
+smooth torque joins the load model's in both (``docs/physics.md`` §12).
 """
 
 from typing import NamedTuple
 
-from exo.controllers import learning, observer
+from exo.controllers import chambers, learning, observer
 from exo.controllers.base import Controller
 from exo.controllers.learning import LearningGains, LearningSettings
 from exo.controllers.observer import ObserverGains, ObserverSettings, observer_step
 from exo.controllers.smc import (
     SlidingModeGains,
     SmcSettings,
+    chamber_sliding_mode_current,
+    resisting_torque,
     sliding_mode_current,
     sliding_mode_gains,
 )
@@ -42,6 +46,7 @@ class ObserverState(NamedTuple):
     history: object  # float64[n]
     cursor: object  # int64[2]: samples recorded, the newest one's slot
     learning: object  # float64[n]: the stride learning's state (exo.controllers.learning)
+    chambers: object  # ChamberState: the chamber pressures' estimate (exo.controllers.chambers)
 
 
 def gains(settings, nominal):
@@ -65,6 +70,7 @@ def new_state(gains, angle, pressure):
     return ObserverState(
         *observer.new_state(gains.observer, angle=angle, pressure=pressure),
         learning.new_state(gains.learning),
+        chambers.new_state(gains.observer, gains.servo, pressure),
     )
 
 
@@ -77,17 +83,32 @@ def step(gains, state, t, measured, reference, pose):
     inertia, load_torque, load_rate = hip_load(
         gains.load, estimate[0], estimate[1], knee, knee1, knee2, ankle, ankle1, ankle2
     )
+    resisting, resisting_rate = resisting_torque(
+        gains.servo, estimate[1], estimate[2], inertia, load_torque, load_rate
+    )
     v, v1, v2, v3 = learning.correction(gains.learning, state.learning, t)
     theta_hat = estimate[0]
-    current = sliding_mode_current(
-        estimate[0], estimate[1], estimate[2], reference[0] - v, reference[1] - v1,
-        reference[2] - v2, reference[3] - v3, inertia, load_torque, load_rate, gains.servo,
-        gains.sliding_mode,
-    )  # fmt: skip
-    observer_step(
-        estimate, state.history, state.cursor, measured[0], current, inertia, load_torque,
-        gains.servo, gains.observer,
-    )  # fmt: skip
+    if gains.servo.chambers.two_chamber:
+        pressures = state.chambers.pressures
+        current = chamber_sliding_mode_current(
+            estimate[0], estimate[1], pressures[0], pressures[1], reference[0] - v,
+            reference[1] - v1, reference[2] - v2, reference[3] - v3, inertia, resisting,
+            resisting_rate, gains.servo, gains.sliding_mode,
+        )  # fmt: skip
+        chambers.chamber_observer_step(
+            estimate, state.history, state.cursor, state.chambers, measured, current, inertia,
+            resisting, gains.servo, gains.observer,
+        )  # fmt: skip
+    else:
+        current = sliding_mode_current(
+            estimate[0], estimate[1], estimate[2], reference[0] - v, reference[1] - v1,
+            reference[2] - v2, reference[3] - v3, inertia, resisting, resisting_rate,
+            gains.servo, gains.sliding_mode,
+        )  # fmt: skip
+        observer_step(
+            estimate, state.history, state.cursor, measured[0], current, inertia, resisting,
+            gains.servo, gains.observer,
+        )  # fmt: skip
     learning.learn(gains.learning, state.learning, t, measured[0], reference[0])
     return current, theta_hat, load_torque
 

@@ -15,6 +15,11 @@ Corrections against the printed paper: the switching term's sign and its missing
 linear reaching term ks*S (without it the literal gains never leave S(0)), and r''' from a
 pre-filtered reference.
 
+With a belief in the two-chamber servo the surface's rate of P_L, H*u0 - psi1*x2 - psi2*x3
+(the load-pressure model's psi's cancel), goes through the chambers' flow map instead
+(:func:`exo.controllers.chambers.chamber_valve_current`); with a belief in seal friction its
+smooth torque joins the load's (``docs/physics.md`` §12).
+
 The ``smc`` controller applies it to the late measurements as if they were the state: the
 uncompensated case, whose delay margin is a few milliseconds.
 """
@@ -22,11 +27,12 @@ uncompensated case, whose delay margin is a few milliseconds.
 from typing import Literal, NamedTuple
 
 from exo.controllers.base import Controller, no_state
+from exo.controllers.chambers import chamber_valve_current
 from pydantic import Field
 
 from exo.core.kernel import kernel
 from exo.core.load import LoadModel, hip_load
-from exo.core.servo_model import ServoModel, valve_current_for
+from exo.core.servo_model import ServoModel, seal_friction, valve_current_for
 from exo.core.settings import Settings
 
 SATURATION = 0  # boundary-layer switching sat(S/Phi)
@@ -80,7 +86,7 @@ def switching_function(surface, boundary_layer, switching):
 
 
 @kernel
-def sliding_mode_current(
+def sliding_mode_flow(
     angle,
     velocity,
     pressure,
@@ -94,7 +100,8 @@ def sliding_mode_current(
     model,
     gains,
 ):
-    """Valve current (V) for the state and the reference with its first three derivatives.
+    """The valve flow command u0 = H^-1*(phi2*H*u0) of the module docstring, for the state
+    and the reference with its first three derivatives.
 
     ``inertia`` (kg m^2), ``load_torque`` (N m, opposing positive motion) and its rate
     (N m/s) come from the load model; the paper's bench has J fixed and no load.
@@ -120,7 +127,49 @@ def sliding_mode_current(
         - gains.reaching_gain * surface
         - gains.switching_gain * switching
     ) / (phi2 * model.flow_gain)
+    return flow_cmd
+
+
+@kernel
+def sliding_mode_current(angle, velocity, pressure, ref, ref1, ref2, ref3, inertia,
+                         load_torque, load_torque_rate, model, gains):  # fmt: skip
+    """Valve current (V) for the state and the reference with its first three derivatives,
+    through the paper's load-pressure flow map (:func:`sliding_mode_flow`)."""
+    flow_cmd = sliding_mode_flow(
+        angle, velocity, pressure, ref, ref1, ref2, ref3, inertia, load_torque,
+        load_torque_rate, model, gains,
+    )  # fmt: skip
     return valve_current_for(flow_cmd, pressure, model, gains.drop_floor)
+
+
+@kernel
+def chamber_sliding_mode_current(angle, velocity, chamber_1, chamber_2, ref, ref1, ref2, ref3,
+                                 inertia, load_torque, load_torque_rate, model, gains):  # fmt: skip
+    """Valve current (V) for the state, the chamber pressures P1 and P2 (Pa) and the
+    reference, through the two-chamber flow map: the surface's rate of P_L inverted by
+    :func:`exo.controllers.chambers.chamber_valve_current`."""
+    eta = model.chambers.displacement_2 / model.chambers.displacement_1
+    pressure = chamber_1 - eta * chamber_2
+    flow_cmd = sliding_mode_flow(
+        angle, velocity, pressure, ref, ref1, ref2, ref3, inertia, load_torque,
+        load_torque_rate, model, gains,
+    )  # fmt: skip
+    rate = model.flow_gain * flow_cmd - model.psi1 * velocity - model.psi2 * pressure
+    return chamber_valve_current(
+        rate, angle, velocity, chamber_1, chamber_2, model, gains.drop_floor
+    )
+
+
+@kernel
+def resisting_torque(model, velocity, pressure, inertia, load_torque, load_torque_rate):
+    """The load torque (N m) and its rate (N m/s) with the believed seal friction added, at
+    the velocity (rad/s) and load pressure (Pa) the SMC acts on."""
+    if model.coulomb_torque <= 0.0:
+        return load_torque, load_torque_rate
+    drive = model.displacement * pressure - model.damping * velocity
+    acceleration = (drive - load_torque) / inertia
+    friction, friction_rate = seal_friction(model, velocity, acceleration)
+    return load_torque + friction, load_torque_rate + friction_rate
 
 
 def sliding_mode_gains(settings, servo):
@@ -152,15 +201,25 @@ def smc_gains(settings, nominal):
 @kernel
 def smc_step(gains, state, t, measured, reference, pose):
     """The SMC fed the late measurements as if they were the state."""
-    angle, velocity, pressure = measured
+    angle, velocity, pressure = measured[0], measured[1], measured[2]
     knee, knee1, knee2, ankle, ankle1, ankle2 = pose
     inertia, load_torque, load_rate = hip_load(
         gains.load, angle, velocity, knee, knee1, knee2, ankle, ankle1, ankle2
     )
-    current = sliding_mode_current(
-        angle, velocity, pressure, reference[0], reference[1], reference[2], reference[3],
-        inertia, load_torque, load_rate, gains.servo, gains.sliding_mode,
-    )  # fmt: skip
+    resisting, resisting_rate = resisting_torque(
+        gains.servo, velocity, pressure, inertia, load_torque, load_rate
+    )
+    if gains.servo.chambers.two_chamber:
+        current = chamber_sliding_mode_current(
+            angle, velocity, measured[3], measured[4], reference[0], reference[1],
+            reference[2], reference[3], inertia, resisting, resisting_rate, gains.servo,
+            gains.sliding_mode,
+        )  # fmt: skip
+    else:
+        current = sliding_mode_current(
+            angle, velocity, pressure, reference[0], reference[1], reference[2], reference[3],
+            inertia, resisting, resisting_rate, gains.servo, gains.sliding_mode,
+        )  # fmt: skip
     return current, angle, load_torque
 
 

@@ -6,12 +6,34 @@
 
 phi1 = damping/J and phi2 = displacement/J are formed from the inertia J the load model
 gives (:mod:`exo.core.load`), which changes with the configuration of the leg.
+
+A belief in the two-chamber servo adds its chambers (:class:`ChamberModel`, the flow map of
+``docs/physics.md`` §12, :mod:`exo.controllers.chambers`), a belief in seal friction its
+Coulomb torque.
 """
 
 import math
 from typing import NamedTuple
 
 from exo.core.kernel import kernel
+
+FRICTION_VELOCITY = 0.02  # rad/s: omega_s of the smooth sign tanh(omega/omega_s) of seal friction
+
+
+class ChamberModel(NamedTuple):
+    """The two-chamber servo a controller believes in (``two_chamber`` False: none)."""
+
+    two_chamber: bool = False
+    bulk_modulus: float = 0.0  # beta_e, Pa
+    volume_1: float = 0.0  # V1 at theta = 0, m^3
+    volume_2: float = 0.0  # V2 at theta = 0, m^3
+    displacement_1: float = 0.0  # Omega1*R, m^3/rad
+    displacement_2: float = 0.0  # Omega2*R, m^3/rad
+    opening_gain: float = 0.0  # Cd*w*sqrt(2/rho)*Kv: metering per volt, m^3/(s V sqrt(Pa))
+    tank_pressure: float = 0.0  # Pt, Pa
+    laminar_pressure: float = 1.0  # p_cr, Pa
+    relief: float = 0.0  # Pa
+    leakage: float = 0.0  # Ct, m^3/(Pa s)
 
 
 class ServoModel(NamedTuple):
@@ -25,6 +47,8 @@ class ServoModel(NamedTuple):
     supply_pressure: float  # Ps, Pa
     min_pressure: float  # -eta*Ps, Pa (lowest reachable load pressure)
     max_valve_current: float  # |u| limit, V
+    coulomb_torque: float = 0.0  # F_c*R, the seal friction's torque, N m
+    chambers: ChamberModel = ChamberModel()  # the chambers, when believed two-chamber
 
 
 @kernel
@@ -65,3 +89,15 @@ def orifice_step(explicit, opening, supply_pressure, sign):
         return explicit
     y = 2.0 * c / (opening + math.sqrt(opening * opening + 4.0 * c))  # no cancellation
     return sign * (supply_pressure - y * y)
+
+
+@kernel
+def seal_friction(model, velocity, acceleration):
+    """The believed seal friction torque F_c*R*tanh(omega/omega_s) (N m, opposing
+    positive motion) and its rate (N m/s) at the velocity (rad/s) and acceleration
+    (rad/s^2) of the estimate: a smooth sign, FRICTION_VELOCITY wide."""
+    if model.coulomb_torque <= 0.0:
+        return 0.0, 0.0
+    smooth = math.tanh(velocity / FRICTION_VELOCITY)
+    slope = model.coulomb_torque * (1.0 - smooth * smooth) / FRICTION_VELOCITY
+    return model.coulomb_torque * smooth, slope * acceleration

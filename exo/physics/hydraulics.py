@@ -24,7 +24,7 @@ from typing import Literal
 from pydantic import ConfigDict, Field, model_validator
 
 from exo.core.kernel import kernel
-from exo.core.servo_model import ServoModel, orifice_step, pressure_drop
+from exo.core.servo_model import ChamberModel, ServoModel, orifice_step, pressure_drop
 from exo.core.settings import Settings
 
 NEWTON_ITERATIONS = 8  # at most, per chamber and step (about 2 are needed)
@@ -180,6 +180,26 @@ class HydraulicParameters(Settings):
             supply_pressure=self.supply_pressure,
             min_pressure=self.min_pressure,
             max_valve_current=self.max_valve_current,
+            coulomb_torque=self.coulomb_friction * self.radius,
+            chambers=self.chamber_model(),
+        )
+
+    def chamber_model(self):
+        """The chambers a controller believes in: none for the load-pressure model."""
+        if self.model != "two-chamber":
+            return ChamberModel()
+        return ChamberModel(
+            two_chamber=True,
+            bulk_modulus=self.bulk_modulus,
+            volume_1=self.volume_1,
+            volume_2=self.volume_2,
+            displacement_1=self.displacement,
+            displacement_2=self.area_2 * self.radius,
+            opening_gain=self.chamber_orifice_coefficient * self.valve_gain,
+            tank_pressure=self.tank_pressure,
+            laminar_pressure=self.laminar_pressure,
+            relief=self.relief,
+            leakage=self.leakage,
         )
 
 

@@ -14,7 +14,10 @@ A model is seen through its :class:`Layout`: arrays of addresses, one entry per 
 per wearer servo, per wearer hip torque and per logged sensor, so a domain that lacks a
 part simply has none of it. A trace row holds ``t``, then :data:`HIP_COLUMNS` for every
 hip, two columns (angle and reference) for every wearer servo, one per logged sensor, and
-the two chamber pressures P1 and P2 (Pa) of every two-chamber servo.
+the two chamber pressures P1 and P2 (Pa) of every two-chamber servo and their late
+measurements. A two-chamber servo's chamber transducers are the delayed ``actuatorfrc``
+sensors of two force-free gauge actuators (:func:`exo.sim.domains.parts.add_chamber_gauges`)
+whose ``ctrl`` the loop sets to P1 and P2 every step.
 """
 
 import math
@@ -56,8 +59,8 @@ SERVO_COLUMNS = 2  # a wearer servo's joint angle and its reference, rad
 (
     VALVE, PRESSURE_ACT, ANGLE_SENSOR, VELOCITY_SENSOR, TORQUE_SENSOR, HIP_QPOS, HIP_QVEL,
     SERVO_CTRL, SERVO_JOINT, SERVO_HIP, SERVO_QPOS, WEARER_CTRL, WEARER_HIP, GAUGE_SENSOR,
-    CHAMBER_ACT, CHAMBER_HIP,
-) = range(16)  # fmt: skip
+    CHAMBER_ACT, CHAMBER_HIP, CHAMBER_GAUGE, CHAMBER_SENSOR,
+) = range(18)  # fmt: skip
 VALVE_LIMIT, DISPLACEMENT, SERVO_LEAD = range(3)
 HIP_ROWS = (VALVE, PRESSURE_ACT, ANGLE_SENSOR, VELOCITY_SENSOR, TORQUE_SENSOR, HIP_QPOS, HIP_QVEL)
 SERVO_ROWS = (SERVO_CTRL, SERVO_JOINT, SERVO_HIP, SERVO_QPOS)
@@ -73,13 +76,16 @@ class Layout(NamedTuple):
     HIP_QVEL its joint's; a wearer servo's SERVO_CTRL, SERVO_JOINT (exo.physics.gait.KNEE or ANKLE),
     SERVO_HIP (the leg it is on) and SERVO_QPOS; a wearer hip torque's WEARER_CTRL and
     WEARER_HIP; a logged sensor's GAUGE_SENSOR; a two-chamber servo's CHAMBER_ACT (the act
-    address of P2) and CHAMBER_HIP. ``value[VALVE_LIMIT, hip]`` is the plant's valve limit
-    (V), ``value[DISPLACEMENT, hip]`` its Omega1*R (m^3/rad), ``value[SERVO_LEAD, servo]``
-    how far (s) a servo's target leads its reference. (Two arrays, not one per row: the
-    compiled loop passes them by reference count, which costs per array.)
+    address of P2), CHAMBER_HIP, CHAMBER_GAUGE (the ctrl index of its P1 gauge, P2's the
+    next) and CHAMBER_SENSOR (the sensordata address of P1's late reading, P2's the next);
+    every hip's servo is two-chamber or none is. ``value[VALVE_LIMIT, hip]`` is the plant's
+    valve limit (V), ``value[DISPLACEMENT, hip]`` its Omega1*R (m^3/rad),
+    ``value[SERVO_LEAD, servo]`` how far (s) a servo's target leads its reference. (Two
+    arrays, not one per row: the compiled loop passes them by reference count, which costs
+    per array.)
     """
 
-    index: object  # int64[16, width]
+    index: object  # int64[18, width]
     value: object  # float64[3, width]
     hips: int
     servos: int
@@ -88,7 +94,7 @@ class Layout(NamedTuple):
     chambers: int
     wearer_gain: float  # N m per N m/kg of normative moment (fraction * body mass)
     chamber_eta: float  # Omega2/Omega1 of the plant: P1 = P_L + eta*P2
-    columns: int  # trace columns: 1 + hips*HIP_WIDTH + servos*SERVO_COLUMNS + gauges + 2*chambers
+    columns: int  # trace columns: 1 + hips*HIP_WIDTH + servos*SERVO_COLUMNS + gauges + 4*chambers
 
     def entries(self, row, values=False):
         """The used entries of an index row (or, with ``values``, of a value row)."""
@@ -97,7 +103,8 @@ class Layout(NamedTuple):
             return self.value[row, :count]
         counts = {WEARER_CTRL: self.wearers, WEARER_HIP: self.wearers,
                   GAUGE_SENSOR: self.gauges, CHAMBER_ACT: self.chambers,
-                  CHAMBER_HIP: self.chambers}  # fmt: skip
+                  CHAMBER_HIP: self.chambers, CHAMBER_GAUGE: self.chambers,
+                  CHAMBER_SENSOR: self.chambers}  # fmt: skip
         count = self.servos if row in SERVO_ROWS else counts.get(row, self.hips)
         return self.index[row, :count]
 
@@ -150,6 +157,27 @@ def measured(sensordata, layout, hip, noise):
 
 
 @kernel
+def chamber_measured(sensordata, layout, hip):
+    """The late chamber pressures (P1, P2) in Pa the controller of ``hip`` sees: NaN where
+    the servo has no chambers."""
+    if layout.chambers == 0:
+        return math.nan, math.nan
+    address = layout.index[CHAMBER_SENSOR, hip]
+    return sensordata[address], sensordata[address + 1]
+
+
+@kernel
+def set_chamber_gauges(act, ctrl, layout):
+    """Hand each two-chamber servo's P1 and P2 (Pa) to its gauges, which MuJoCo delays."""
+    index = layout.index
+    for chamber in range(layout.chambers):
+        chamber_2 = act[index[CHAMBER_ACT, chamber]]
+        pressure = act[index[PRESSURE_ACT, index[CHAMBER_HIP, chamber]]]
+        ctrl[index[CHAMBER_GAUGE, chamber]] = pressure + layout.chamber_eta * chamber_2
+        ctrl[index[CHAMBER_GAUGE, chamber] + 1] = chamber_2
+
+
+@kernel
 def record(t, qpos, qvel, act, sensordata, layout, last):
     """Complete ``last`` with the plant's state at t: the trace row."""
     index = layout.index
@@ -170,8 +198,8 @@ def record(t, qpos, qvel, act, sensordata, layout, last):
     for chamber in range(layout.chambers):
         chamber_2 = act[index[CHAMBER_ACT, chamber]]
         pressure = act[index[PRESSURE_ACT, index[CHAMBER_HIP, chamber]]]
-        last[first_chamber + 2 * chamber] = pressure + layout.chamber_eta * chamber_2
-        last[first_chamber + 2 * chamber + 1] = chamber_2
+        last[first_chamber + 4 * chamber] = pressure + layout.chamber_eta * chamber_2
+        last[first_chamber + 4 * chamber + 1] = chamber_2
 
 
 @kernel
@@ -211,10 +239,12 @@ def run_steps(
     index = layout.index
     last = state.last
     first_servo = 1 + layout.hips * HIP_WIDTH
+    first_chamber = first_servo + SERVO_COLUMNS * layout.servos + layout.gauges
     to_control = -first_step % cfg.control_every  # steps until the next control, log row
     to_log = -first_step % cfg.log_every
     for k in range(steps):
         physics_step1(model, data)
+        set_chamber_gauges(act, ctrl, layout)
         for hip in range(layout.hips):
             reference, pose = leg_reference(cfg.reference, hip, t)
             if cfg.reference.periodic:
@@ -238,7 +268,9 @@ def run_steps(
                     state.noise[k, hip, 1],
                     state.noise[k, hip, 2],
                 )
-            late = measured(sensordata, layout, hip, noise)
+            angle, velocity, pressure = measured(sensordata, layout, hip, noise)
+            chamber_1, chamber_2 = chamber_measured(sensordata, layout, hip)
+            late = (angle, velocity, pressure, chamber_1, chamber_2)
             current, theta_hat, load_torque = registry.step(
                 cfg.controllers[hip], state.controllers[hip], t, late, reference, pose
             )
@@ -252,6 +284,9 @@ def run_steps(
             last[hip_column(hip, OMEGA_REF)] = reference[1]
             last[hip_column(hip, VALVE_CURRENT)] = current
             last[hip_column(hip, LOAD_TORQUE)] = load_torque
+            if layout.chambers > 0:
+                last[first_chamber + 4 * hip + 2] = chamber_1
+                last[first_chamber + 4 * hip + 3] = chamber_2
         to_control = cfg.control_every - 1 if to_control == 0 else to_control - 1
         if to_log == 0 and row < log.shape[0]:
             record(t, qpos, qvel, act, sensordata, layout, last)

@@ -265,6 +265,7 @@ class Scenario(_Section):
             for name, value in plant.model_dump().items():
                 if getattr(believed, name) is None:
                     fill(believed, f"controller.nominal.{part}", name, value)
+        _believable(nominal.hydraulics, self.plant.hydraulics)
         reference = self.reference
         if reference.ramp_time is None:
             fill(reference, "reference", "ramp_time", reference.stride_time)
@@ -341,6 +342,21 @@ class Scenario(_Section):
     def nominal_hydraulics(self):
         """The hydraulics the controller believes in."""
         return HydraulicParameters(**self.controller.nominal.hydraulics.model_dump())
+
+
+def _believable(believed, plant):
+    """Refuse a belief in a servo part the plant lacks: chamber pressures (the controller
+    would read transducers that are not there) or seal friction."""
+    if believed.model == "two-chamber" and plant.model != "two-chamber":
+        raise ValueError(
+            "controller.nominal.hydraulics.model = 'two-chamber' needs plant.hydraulics.model "
+            "= 'two-chamber': a load-pressure plant has no chamber pressures to measure"
+        )
+    if believed.coulomb_friction > 0 and plant.coulomb_friction == 0:
+        raise ValueError(
+            f"controller.nominal.hydraulics.coulomb_friction = {believed.coulomb_friction:g} N "
+            "needs a plant with seal friction (plant.hydraulics.coulomb_friction > 0)"
+        )
 
 
 def _format_error(error):

@@ -124,10 +124,13 @@ def initial_state(model, data, scenario, cfg, pressure=None):
     data.act[layout.entries(loop.PRESSURE_ACT)] = pressures
     hydraulics = scenario.plant.hydraulics
     chambers = zip(layout.entries(loop.CHAMBER_ACT), layout.entries(loop.CHAMBER_HIP), strict=True)
-    for chamber, h in chambers:
-        data.act[chamber] = hydraulics.null_pressures(pressures[h])[1]
-    mujoco.mj_forward(model, data)
     rest = {}
+    for c, (chamber, h) in enumerate(chambers):
+        data.act[chamber] = hydraulics.null_pressures(pressures[h])[1]
+        gauge, sensor = layout.index[loop.CHAMBER_GAUGE, c], layout.index[loop.CHAMBER_SENSOR, c]
+        data.ctrl[gauge : gauge + 2] = hydraulics.null_pressures(pressures[h])
+        rest[sensor], rest[sensor + 1] = hydraulics.null_pressures(pressures[h])
+    mujoco.mj_forward(model, data)
     for h in range(layout.hips):
         rest[layout.index[loop.ANGLE_SENSOR, h]] = angles[h]
         rest[layout.index[loop.VELOCITY_SENSOR, h]] = 0.0

@@ -87,11 +87,43 @@ def history_samples(delay, timestep):
     return int(math.ceil(delay / timestep - 1e-9)) + 2
 
 
+def chamber_gauges(hip):
+    """The names of a two-chamber Hip's P1 and P2 gauge actuators and of their sensors."""
+    return tuple(f"{hip.actuator}_chamber_{k}" for k in (1, 2)), tuple(
+        f"{hip.actuator}_pressure_{k}" for k in (1, 2)
+    )
+
+
+def add_chamber_gauges(spec, hip):
+    """A rig's two chamber pressure transducers: two actuators on the hip's joint with no
+    transmission (gear 0, so they apply no force) whose force is their ``ctrl``, which the
+    loop sets to P1 and P2 (Pa) each step, and their ``actuatorfrc`` sensors, which MuJoCo
+    can delay as it delays the others (it cannot delay an activation). Their readings are
+    one timestep older than the load pressure's: the hip's force is computed early."""
+    actuators, sensors = chamber_gauges(hip)
+    for actuator_name, sensor_name in zip(actuators, sensors, strict=True):
+        gauge = spec.add_actuator(
+            name=actuator_name, target=hip.joint, trntype=mujoco.mjtTrn.mjTRN_JOINT
+        )
+        gauge.gear = [0.0] * 6
+        gauge.gainprm = [1.0] + [0.0] * 9
+        gauge.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
+        spec.add_sensor(
+            name=sensor_name, type=mujoco.mjtSensor.mjSENS_ACTUATORFRC,
+            objtype=mujoco.mjtObj.mjOBJ_ACTUATOR, objname=actuator_name,
+        )  # fmt: skip
+
+
 def delay_sensors(spec, parts, sensor):
     """Give every hip's sensors the transport delay (SensorSettings) as native MuJoCo
-    delays, the ring buffer sized from it."""
+    delays, the ring buffer sized from it; a two-chamber servo gets its two chamber
+    pressure transducers (:func:`add_chamber_gauges`)."""
     for hip in parts.hips:
-        for name in (hip.angle_sensor, hip.velocity_sensor, hip.torque_sensor):
+        names = (hip.angle_sensor, hip.velocity_sensor, hip.torque_sensor)
+        if spec.actuator(hip.actuator).userdata[actuator.MODEL] == actuator.TWO_CHAMBER:
+            add_chamber_gauges(spec, hip)
+            names += chamber_gauges(hip)[1]
+        for name in names:
             delayed = spec.sensor(name)
             delayed.nsample = history_samples(sensor.delay, spec.option.timestep)
             delayed.delay = float(sensor.delay)
@@ -140,6 +172,13 @@ def layout(model, parts, wearer_gain):
     def sensors(names):
         return [model.sensor(name).adr[0] for name in names]
 
+    gauges = [chamber_gauges(hips[h]) for h in chambered]
+    for actuator_names, sensor_names in gauges:
+        ids = [model.actuator(name).id for name in actuator_names]
+        addresses = sensors(sensor_names)
+        if ids[1] != ids[0] + 1 or addresses[1] != addresses[0] + 1:
+            raise ValueError("a servo's chamber gauges must be adjacent actuators and sensors")
+
     rows = {
         loop.VALVE: [valve.id for valve in valves],
         loop.PRESSURE_ACT: [valve.actadr[0] + valve.actnum[0] - 1 for valve in valves],
@@ -157,6 +196,8 @@ def layout(model, parts, wearer_gain):
         loop.GAUGE_SENSOR: [model.sensor(g.sensor).adr[0] + g.component for g in parts.gauges],
         loop.CHAMBER_ACT: [valves[h].actadr[0] + valves[h].actnum[0] - 2 for h in chambered],
         loop.CHAMBER_HIP: chambered,
+        loop.CHAMBER_GAUGE: [model.actuator(names[0]).id for names, _ in gauges],
+        loop.CHAMBER_SENSOR: [model.sensor(names[0]).adr[0] for _, names in gauges],
     }
     values = {
         loop.VALVE_LIMIT: [valve.ctrlrange[1] for valve in valves],
@@ -181,13 +222,13 @@ def layout(model, parts, wearer_gain):
         chambers=len(chambered),
         wearer_gain=float(wearer_gain),
         chamber_eta=float(model.actuator_user[valves[0].id, actuator.ETA]),
-        columns=columns + len(parts.gauges) + 2 * len(chambered),
+        columns=columns + len(parts.gauges) + 4 * len(chambered),
     )
 
 
 def columns(parts, two_chamber_servos=False):
     """(names, units) of the trace's columns; ``two_chamber_servos``: every hip's servo is
-    the two-chamber one, whose chamber pressures are logged."""
+    the two-chamber one, whose chamber pressures and their late measurements are logged."""
     names, units = ["t"], ["s"]
     for hip in parts.hips:
         names += [name + hip.suffix for name in loop.HIP_COLUMNS]
@@ -199,6 +240,7 @@ def columns(parts, two_chamber_servos=False):
     units += [gauge.unit for gauge in parts.gauges]
     if two_chamber_servos:
         for hip in parts.hips:
-            names += ["pressure_1" + hip.suffix, "pressure_2" + hip.suffix]
-            units += ["Pa", "Pa"]
+            names += [name + hip.suffix for name in ("pressure_1", "pressure_2",
+                      "pressure_measured_1", "pressure_measured_2")]  # fmt: skip
+            units += ["Pa"] * 4
     return tuple(names), tuple(units)

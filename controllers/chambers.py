@@ -1,0 +1,158 @@
+"""The observer-SMC's belief in the two-chamber servo (``docs/physics.md`` §12).
+
+The observer predicts both chamber pressures P1 and P2 with the plant's own update (the
+laminar-turbulent orifice, the chamber volumes at the estimated angle, backward Euler per
+chamber: :func:`exo.physics.hydraulics.chamber_pressures`), then the velocity and the angle
+as :func:`exo.controllers.observer.observer_step` does. Two late corrections act on it:
+
+- the angle's innovation on the angle (L1), the velocity (L2) and the load pressure
+  P_L = P1 - eta*P2 (L3), this last along (1, -eta)/(1 + eta^2), which leaves the mean
+  pressure m = (eta*P1 + P2)/(1 + eta^2) alone;
+- the chamber transducers' innovation of m, with the gain L1, along (eta, 1), which leaves
+  P_L alone. The angle sees P_L but never m, which sets the valve's flow gains.
+
+The SMC's surface asks for a rate of P_L (:func:`exo.controllers.smc.sliding_mode_current`);
+:func:`chamber_valve_current` inverts the direction-dependent flow map for the current that
+gives it.
+
+State, preallocated: ``pressures`` (P1, P2 Pa), ``history`` (the ring of past estimates of m,
+one per step) and ``cursor`` (as the angle ring's).
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+from exo.controllers.observer import history_length, past_angle, record_angle
+
+from exo.core.kernel import kernel
+from exo.physics.hydraulics import MIN_VOLUME, chamber_pressures, orifice
+
+
+class ChamberState(NamedTuple):
+    """The estimate of the chamber pressures and the ring of its past mean pressures."""
+
+    pressures: object  # float64[2]: P1, P2 (Pa)
+    history: object  # float64[n]: past mean pressures m (Pa)
+    cursor: object  # int64[2]: samples recorded, the newest one's slot
+
+
+def null_pressures(servo, load_pressure):
+    """(P1, P2) in Pa at rest with P1 - eta*P2 = ``load_pressure`` (Pa) and P1 + P2 =
+    Ps + Pt, the null the plant starts from (``docs/physics.md`` §7)."""
+    chambers = servo.chambers
+    eta = chambers.displacement_2 / chambers.displacement_1
+    total = servo.supply_pressure + chambers.tank_pressure
+    chamber_2 = (total - load_pressure) / (1.0 + eta)
+    return total - chamber_2, chamber_2
+
+
+def new_state(observer_gains, servo, load_pressure):
+    """At rest at the null holding ``load_pressure`` (Pa), with a full history; with no
+    chambers believed, empty arrays (the load-pressure observer keeps none)."""
+    if not servo.chambers.two_chamber:
+        return ChamberState(np.zeros(2), np.zeros(1), np.zeros(2, dtype=np.int64))
+    pressures = np.array(null_pressures(servo, load_pressure), dtype=np.float64)
+    history = np.full(history_length(observer_gains), mean_pressure(servo.chambers, *pressures))
+    return ChamberState(pressures, history, np.zeros(2, dtype=np.int64))
+
+
+@kernel
+def mean_pressure(chambers, chamber_1, chamber_2):
+    """m = (eta*P1 + P2)/(1 + eta^2) (Pa): the chamber pressures' part that P_L misses."""
+    eta = chambers.displacement_2 / chambers.displacement_1
+    return (eta * chamber_1 + chamber_2) / (1.0 + eta * eta)
+
+
+@kernel
+def chamber_volumes(chambers, angle):
+    """(V1(theta), V2(theta)) in m^3 at the angle (rad), as the plant bounds them."""
+    space_1 = chambers.volume_1 + chambers.displacement_1 * angle
+    space_2 = chambers.volume_2 - chambers.displacement_2 * angle
+    return (
+        max(space_1, MIN_VOLUME * chambers.volume_1),
+        max(space_2, MIN_VOLUME * chambers.volume_2),
+    )
+
+
+@kernel
+def chamber_valve_current(pressure_rate, angle, velocity, chamber_1, chamber_2, model,
+                          drop_floor):  # fmt: skip
+    """The valve current (V) that gives P_L = P1 - eta*P2 the rate ``pressure_rate``
+    (Pa/s) at the state (angle rad, velocity rad/s, P1 and P2 Pa), the valve's saturation
+    applied: the two-chamber flow map inverted,
+
+        P_L' = u*G(sgn u) - (k1*Omega1 + eta*k2*Omega2)*R*omega - Ct*(k1 + eta*k2)*(P1 - P2)
+        G(+) = c*(k1*g(Ps - P1) + eta*k2*g(P2 - Pt)),  G(-) = c*(k1*g(P1 - Pt) + eta*k2*g(Ps - P2))
+
+    with k_i = beta_e/V_i(theta), c = Cd*w*sqrt(2/rho)*Kv and g the laminar-turbulent
+    orifice: the chamber being filled from the supply, the other emptied to the tank. Each
+    drop is floored at ``drop_floor`` (Pa), as the load-pressure inversion floors its one.
+    """
+    chambers = model.chambers
+    space_1, space_2 = chamber_volumes(chambers, angle)
+    stiffness_1 = chambers.bulk_modulus / space_1
+    weight_2 = chambers.displacement_2 / chambers.displacement_1 * chambers.bulk_modulus / space_2
+    flow = (
+        pressure_rate
+        + (stiffness_1 * chambers.displacement_1 + weight_2 * chambers.displacement_2) * velocity
+        + chambers.leakage * (stiffness_1 + weight_2) * (chamber_1 - chamber_2)
+    )
+    supply, tank = model.supply_pressure, chambers.tank_pressure
+    if flow >= 0.0:
+        drop_1, drop_2 = supply - chamber_1, chamber_2 - tank
+    else:
+        drop_1, drop_2 = chamber_1 - tank, supply - chamber_2
+    laminar = chambers.laminar_pressure
+    gain = chambers.opening_gain * (
+        stiffness_1 * orifice(max(drop_1, drop_floor), laminar)[0]
+        + weight_2 * orifice(max(drop_2, drop_floor), laminar)[0]
+    )
+    limit = model.max_valve_current
+    return min(max(flow / gain, -limit), limit)
+
+
+@kernel
+def chamber_observer_step(estimate, history, cursor, state, measured, valve_current, inertia,
+                          load_torque, model, gains):  # fmt: skip
+    """Advance the estimate (angle, velocity, P_L) and the chamber pressures by one step
+    with the applied valve current (V) and the late measurements ``measured`` (angle rad,
+    velocity, P_L, P1, P2 Pa); see the module docstring."""
+    h = gains.timestep
+    chambers = model.chambers
+    eta = chambers.displacement_2 / chambers.displacement_1
+    spread = 1.0 + eta * eta
+    angle = estimate[0]
+    velocity = estimate[1]
+    seen = 0.5 * (
+        past_angle(history, cursor, gains.delay_1, h)
+        + past_angle(history, cursor, gains.delay_2, h)
+    )
+    innovation = measured[0] - seen
+    seen_mean = 0.5 * (
+        past_angle(state.history, state.cursor, gains.delay_1, h)
+        + past_angle(state.history, state.cursor, gains.delay_2, h)
+    )
+    mean_innovation = mean_pressure(chambers, measured[3], measured[4]) - seen_mean
+    load_correction = h * gains.gain_pressure * innovation / spread
+    mean_correction = h * gains.gain_angle * mean_innovation
+    chamber_1 = state.pressures[0] + load_correction + eta * mean_correction
+    chamber_2 = state.pressures[1] - eta * load_correction + mean_correction
+    chamber_1, chamber_2 = chamber_pressures(
+        chamber_1, chamber_2, angle, velocity, valve_current, h, chambers.bulk_modulus,
+        chambers.opening_gain, model.supply_pressure, chambers.tank_pressure,
+        chambers.volume_1, chambers.volume_2, chambers.displacement_1, chambers.displacement_2,
+        chambers.leakage, chambers.laminar_pressure, chambers.relief,
+    )  # fmt: skip
+    pressure = chamber_1 - eta * chamber_2
+    drive = (model.displacement * pressure - load_torque) / inertia
+    velocity = (velocity + h * (drive + gains.gain_velocity * innovation)) / (
+        1.0 + h * model.damping / inertia
+    )
+    angle = angle + h * (velocity + gains.gain_angle * innovation)
+    estimate[0] = angle
+    estimate[1] = velocity
+    estimate[2] = pressure
+    state.pressures[0] = chamber_1
+    state.pressures[1] = chamber_2
+    record_angle(history, cursor, angle)
+    record_angle(state.history, state.cursor, mean_pressure(chambers, chamber_1, chamber_2))

@@ -1,0 +1,244 @@
+"""The controller's belief in the two-chamber servo and in seal friction (docs/physics.md §12):
+its observer against the plant's own ODE, its flow-map inversion against the chamber
+equations written out here, the chamber transducers against the true pressures, and the
+tracking figures on the gait."""
+
+import math
+
+import numpy as np
+import pytest
+from exo.controllers import chambers, observer_smc
+from exo.controllers.smc import chamber_sliding_mode_current, sliding_mode_flow
+
+from exo.core.servo_model import FRICTION_VELOCITY, seal_friction
+from exo.physics.hydraulics import HydraulicParameters
+from exo.sim import metrics, plant, scenario, simulation
+
+TWO_CHAMBER = "plant.hydraulics.model=two-chamber"
+HYDRAULICS = HydraulicParameters(model="two-chamber")
+SERVO = HYDRAULICS.servo_model()
+
+
+def bench_run(*more):
+    """The bench on the two-chamber servo driven open loop by a chirp, logged every step."""
+    return scenario.load(
+        "paper-bench",
+        [
+            TWO_CHAMBER, "controller.kind=open-loop", "controller.current.kind=chirp",
+            "controller.current.amplitude=1.5", "controller.current.offset=0.2",
+            "controller.current.frequency=2", "controller.current.frequency_end=12",
+            "duration=0.3", "log_rate=10000", *more,
+        ],
+    )  # fmt: skip
+
+
+def test_the_observer_predicts_the_plants_chamber_pressures_and_angle_open_loop():
+    # the exact model and no correction (L = 0): the prediction is the plant's own update
+    the_scenario = bench_run("sensor.delay=0")
+    rollout = simulation.simulate(the_scenario)
+    assert not rollout.diverged
+    (nominal,) = plant.nominal(the_scenario)
+    settings = the_scenario.controller.model_copy(deep=True)
+    settings.observer.gain = [0.0, 0.0, 0.0]
+    gains = observer_smc.gains(settings, nominal)
+    assert gains.servo.chambers.two_chamber
+    state = observer_smc.new_state(gains, 0.0, 0.0)
+    p1, p2 = rollout.column("pressure_1"), rollout.column("pressure_2")
+    assert tuple(state.chambers.pressures) == pytest.approx((p1[0], p2[0]), rel=1e-12)
+    predicted = []
+    for current in rollout.column("valve_current")[:-1]:
+        measured = (0.0, 0.0, 0.0, p1[0], p2[0])  # not looked at with L = 0
+        chambers.chamber_observer_step(
+            state.estimate, state.history, state.cursor, state.chambers, measured, current,
+            the_scenario.controller.nominal.inertia, 0.0, gains.servo, gains.observer,
+        )  # fmt: skip
+        predicted.append([state.estimate[0], state.estimate[1], *state.chambers.pressures])
+    predicted = np.array(predicted)
+    theta = rollout.column("theta")[1:]
+    assert np.ptp(theta) > 0.1 and np.ptp(p1) > 1e6 and np.ptp(p2) > 1e6  # it moved
+    np.testing.assert_allclose(predicted[:, 0], theta, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(predicted[:, 1], rollout.column("omega")[1:], rtol=0, atol=1e-7)
+    np.testing.assert_allclose(predicted[:, 2], p1[1:], rtol=0, atol=1e-3)
+    np.testing.assert_allclose(predicted[:, 3], p2[1:], rtol=0, atol=1e-3)
+
+
+def chamber_rates(hydraulics, current, angle, velocity, chamber_1, chamber_2):
+    """(P1', P2') in Pa/s of docs/physics.md §7, written out."""
+    h = hydraulics
+    p_cr = h.laminar_pressure
+
+    def g(dp):
+        return math.sqrt(2.0 / h.density) * dp / (dp * dp + p_cr * p_cr) ** 0.25
+
+    x_v = h.valve_gain * current
+    edge = h.discharge_coefficient * h.area_gradient * x_v
+    if x_v >= 0:
+        q1, q2 = edge * g(h.supply_pressure - chamber_1), edge * g(chamber_2 - h.tank_pressure)
+    else:
+        q1, q2 = edge * g(chamber_1 - h.tank_pressure), edge * g(h.supply_pressure - chamber_2)
+    v1 = h.volume_1 + h.area_1 * h.radius * angle
+    v2 = h.volume_2 - h.area_2 * h.radius * angle
+    leak = h.leakage * (chamber_1 - chamber_2)
+    rate_1 = h.bulk_modulus / v1 * (q1 - h.area_1 * h.radius * velocity - leak)
+    rate_2 = h.bulk_modulus / v2 * (-q2 + h.area_2 * h.radius * velocity + leak)
+    return rate_1, rate_2
+
+
+@pytest.mark.parametrize("rate", [-4e7, -3e6, 2e5, 5e6, 6e7])
+@pytest.mark.parametrize(
+    "angle, velocity, chamber_1, chamber_2",
+    [(0.0, 0.0, 3.4e6, 1.6e6), (0.4, 1.5, 4.2e6, 0.4e6), (-0.3, -2.0, 0.8e6, 3.9e6)],
+)
+def test_the_flow_map_inversion_gives_the_load_pressure_rate_asked_for(
+    rate, angle, velocity, chamber_1, chamber_2
+):
+    current = chambers.chamber_valve_current(
+        rate, angle, velocity, chamber_1, chamber_2, SERVO, 1e-6 * SERVO.supply_pressure
+    )
+    assert abs(current) < SERVO.max_valve_current  # within the valve: the map is inverted
+    rate_1, rate_2 = chamber_rates(HYDRAULICS, current, angle, velocity, chamber_1, chamber_2)
+    assert rate_1 - HYDRAULICS.eta * rate_2 == pytest.approx(rate, rel=1e-9, abs=1e-3)
+
+
+def test_the_flow_map_depends_on_the_direction():
+    # equal chamber pressures (no leakage flow) at rest: the same rate of P_L either way
+    # needs different currents, filling chamber 1 from the supply (a drop of Ps - P1) is
+    # not emptying it to the tank (a drop of P1 - Pt)
+    up, down = (
+        chambers.chamber_valve_current(rate, 0.0, 0.0, 1.5e6, 1.5e6, SERVO, 5.0)
+        for rate in (1e7, -1e7)
+    )
+    assert up > 0 > down
+    k1, k2 = (
+        HYDRAULICS.bulk_modulus / HYDRAULICS.volume_1,
+        HYDRAULICS.bulk_modulus / HYDRAULICS.volume_2,
+    )
+    low, high = math.sqrt(1.5e6), math.sqrt(3.5e6)  # turbulent: p_cr << the drops
+    eta = HYDRAULICS.eta
+    expected = (k1 * high + eta * k2 * low) / (k1 * low + eta * k2 * high)
+    assert -down / up == pytest.approx(expected, rel=1e-3)
+    assert expected > 1.05
+
+
+def test_the_believed_rest_is_the_plants():
+    assert chambers.null_pressures(SERVO, 4e5) == pytest.approx(
+        HYDRAULICS.null_pressures(4e5), rel=1e-12
+    )
+
+
+def test_the_smc_asks_the_chambers_for_the_rate_the_load_pressure_model_would():
+    # the surface's rate of P_L does not depend on the flow map it is inverted through
+    the_scenario = scenario.load("hip-gait-two-chamber-matched")
+    (nominal,) = plant.nominal(the_scenario)
+    gains = observer_smc.gains(the_scenario.controller, nominal)
+    model, sliding = gains.servo, gains.sliding_mode
+    chamber_1, chamber_2 = 3.0e6, 1.2e6
+    pressure = chamber_1 - HYDRAULICS.eta * chamber_2
+    args = (0.1, 0.5, 0.12, 0.3, -2.0, 10.0, 1.2, 4.0, 30.0)
+    current = chamber_sliding_mode_current(
+        args[0], args[1], chamber_1, chamber_2, *args[2:], model, sliding
+    )
+    flow = sliding_mode_flow(args[0], args[1], pressure, *args[2:], model, sliding)
+    wanted = model.flow_gain * flow - model.psi1 * args[1] - model.psi2 * pressure
+    rate_1, rate_2 = chamber_rates(HYDRAULICS, current, args[0], args[1], chamber_1, chamber_2)
+    assert rate_1 - HYDRAULICS.eta * rate_2 == pytest.approx(wanted, rel=1e-9)
+
+
+def test_the_chamber_transducers_report_the_chamber_pressures_late():
+    delay = 0.01
+    rollout = simulation.simulate(bench_run(f"sensor.delay={delay}"))
+    lag = round(delay / 1e-4) + 1  # one step older than the load pressure's reading
+    for k in (1, 2):
+        true, late = rollout.column(f"pressure_{k}"), rollout.column(f"pressure_measured_{k}")
+        assert np.ptp(true) > 1e6
+        np.testing.assert_allclose(late[lag:], true[:-lag], rtol=1e-9, atol=1e-3)
+        # at rest before (the first row reads 0, as the load pressure's: the acceleration
+        # stage's sensors are computed after the loop's first control)
+        np.testing.assert_allclose(late[1:lag], true[0], rtol=1e-9)
+
+
+def test_the_observer_corrects_its_mean_pressure_from_the_transducers():
+    # a wrong mean pressure, invisible to the angle, decays to the measured one; P_L and
+    # the motion are left alone (no leakage: the null is then a rest)
+    the_scenario = scenario.load(
+        "paper-bench", [TWO_CHAMBER, "sensor.delay=0.05", "plant.hydraulics.leakage=0"]
+    )
+    (nominal,) = plant.nominal(the_scenario)
+    gains = observer_smc.gains(the_scenario.controller, nominal)
+    state = observer_smc.new_state(gains, 0.0, 0.0)
+    true_1, true_2 = state.chambers.pressures
+    eta = HYDRAULICS.eta
+    state.chambers.pressures[:] = true_1 + eta * 2e5, true_2 + 2e5  # P_L unchanged
+    state.chambers.history[:] = chambers.mean_pressure(SERVO.chambers, *state.chambers.pressures)
+    measured = (0.0, 0.0, 0.0, true_1, true_2)
+    steps = round(20 * gains.observer.delay_1 / gains.observer.timestep)
+    for _ in range(steps):
+        chambers.chamber_observer_step(
+            state.estimate, state.history, state.cursor, state.chambers, measured, 0.0,
+            the_scenario.controller.nominal.inertia, 0.0, gains.servo, gains.observer,
+        )  # fmt: skip
+    error = state.chambers.pressures - (true_1, true_2)
+    assert np.all(np.abs(error) < 0.02 * np.array([eta * 2e5, 2e5]))
+    assert state.estimate[2] == pytest.approx(true_1 - eta * true_2, abs=1.0)
+    assert abs(state.estimate[0]) < 1e-12
+
+
+def test_the_believed_seal_friction_is_a_smooth_sign():
+    servo = HydraulicParameters(coulomb_friction=100.0).servo_model()
+    torque = 100.0 * HYDRAULICS.radius
+    assert servo.coulomb_torque == pytest.approx(torque)
+    friction, rate = seal_friction(servo, FRICTION_VELOCITY, 3.0)
+    assert friction == pytest.approx(torque * math.tanh(1.0))
+    assert rate == pytest.approx(torque * 3.0 / (FRICTION_VELOCITY * math.cosh(1.0) ** 2))
+    assert seal_friction(servo, -1.0, 0.0)[0] == pytest.approx(-torque, rel=1e-12)
+    assert seal_friction(HYDRAULICS.servo_model(), 1.0, 1.0) == (0.0, 0.0)
+
+
+def rms(assignments, name="hip-gait"):
+    the_scenario = scenario.load(name, assignments)
+    rollout = simulation.simulate(the_scenario)
+    assert not rollout.diverged
+    return metrics.compute(rollout, the_scenario)["rms_error_deg"]
+
+
+@pytest.mark.parametrize("delay", [0.5, 1.5])
+def test_hip_gait_on_the_two_chamber_servo_tracks_within_a_tenth_of_a_degree(delay):
+    assert rms([TWO_CHAMBER, f"sensor.delay={delay}"]) <= 0.1
+
+
+def test_hip_gait_with_seal_friction_tracks_within_015_deg():
+    assert rms(["plant.hydraulics.coulomb_friction=100"]) <= 0.15
+
+
+@pytest.mark.parametrize(
+    "assignments",
+    [
+        [TWO_CHAMBER, "plant.hydraulics.coulomb_friction=100"],
+        [TWO_CHAMBER, "plant.leg_mass_scale=1.1"],
+        [TWO_CHAMBER, "plant.hydraulics.coulomb_friction=100", "plant.leg_mass_scale=1.1"],
+        [TWO_CHAMBER, "plant.hydraulics.coulomb_friction=100", "plant.leg_mass_scale=1.1",
+         "sensor.delay=1.5"],
+    ],
+)  # fmt: skip
+def test_two_chamber_friction_and_an_unknown_leg_mass_stay_within_a_few_tenths(assignments):
+    assert rms(assignments) <= 0.3
+
+
+def test_the_mismatch_scenario_keeps_the_papers_model_and_the_matched_one_tracks():
+    mismatch = scenario.load("hip-gait-two-chamber")
+    assert mismatch.controller.nominal.hydraulics.model == "load-pressure"
+    assert rms([], "hip-gait-two-chamber") > 5.0
+    assert rms([], "hip-gait-two-chamber-matched") <= 0.1
+
+
+@pytest.mark.parametrize(
+    "assignments, message",
+    [
+        (["controller.nominal.hydraulics.model=two-chamber"], "no chamber pressures"),
+        (["controller.nominal.hydraulics.coulomb_friction=50"], "needs a plant with seal"),
+    ],
+)
+def test_a_belief_the_plant_cannot_have_is_refused_in_one_line(assignments, message):
+    with pytest.raises(scenario.ScenarioError, match=message) as error:
+        scenario.load("hip-gait", assignments)
+    assert "\n" not in str(error.value)
