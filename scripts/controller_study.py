@@ -1,0 +1,50 @@
+"""The controller on the servo it drives: the two-chamber servo, seal friction and a leg
+heavier than believed, with the controller's beliefs following the plant (docs/physics.md
+§12).
+
+Prints a markdown table of the RMS / max hip error (deg, strides after the first) of
+hip-gait at delays 0.5 and 1.5 s.
+
+Usage: python scripts/controller_study.py [--set KEY=VALUE ...]
+"""
+
+import argparse
+
+from exo.sim import metrics, scenario, simulation
+
+TWO_CHAMBER = "plant.hydraulics.model=two-chamber"
+CASES = (
+    ("the paper's load-pressure servo", "hip-gait", []),
+    ("two-chamber servo, the controller on the paper's model", "hip-gait-two-chamber", []),
+    ("two-chamber servo", "hip-gait", [TWO_CHAMBER]),
+    ("seal friction 100 N", "hip-gait", ["plant.hydraulics.coulomb_friction=100"]),
+    ("seal friction 300 N", "hip-gait", ["plant.hydraulics.coulomb_friction=300"]),
+    ("two-chamber, 100 N", "hip-gait", [TWO_CHAMBER, "plant.hydraulics.coulomb_friction=100"]),
+    ("two-chamber, leg 10 % heavier than believed", "hip-gait",
+     [TWO_CHAMBER, "plant.leg_mass_scale=1.1"]),
+    ("two-chamber, 100 N, leg 10 % heavier", "hip-gait",
+     [TWO_CHAMBER, "plant.hydraulics.coulomb_friction=100", "plant.leg_mass_scale=1.1"]),
+)  # fmt: skip
+DELAYS = (0.5, 1.5)
+
+
+def cell(name, assignments):
+    the_scenario = scenario.load(name, assignments)
+    rollout = simulation.simulate(the_scenario)
+    scores = metrics.compute(rollout, the_scenario)
+    return f"{scores['rms_error_deg']:.3f} / {scores['max_error_deg']:.3f}"
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--set", dest="assignments", action="append", default=[])
+    base = parser.parse_args().assignments
+    print("| hip-gait, RMS / max deg | " + " | ".join(f"delay {d} s" for d in DELAYS) + " |")
+    print("| --- |" + " --- |" * len(DELAYS))
+    for label, name, assignments in CASES:
+        cells = [cell(name, [*base, *assignments, f"sensor.delay={d}"]) for d in DELAYS]
+        print(f"| {label} | " + " | ".join(cells) + " |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
