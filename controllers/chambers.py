@@ -6,17 +6,17 @@ chamber: :func:`exo.physics.hydraulics.chamber_pressures`), then the velocity an
 as :func:`exo.controllers.observer.observer_step` does. Two late corrections act on it:
 
 - the angle's innovation on the angle (L1), the velocity (L2) and the load pressure
-  P_L = P1 - eta*P2 (L3), this last along (1, -eta)/(1 + eta^2), which leaves the mean
-  pressure m = (eta*P1 + P2)/(1 + eta^2) alone;
-- the chamber transducers' innovation of m, with the gain L1, along (eta, 1), which leaves
-  P_L alone. The angle sees P_L but never m, which sets the valve's flow gains.
+  P_L = P1 - eta*P2 (L3), this last along (1, -eta)/(1 + eta^2), which leaves the
+  pressures' sum m = eta*P1 + P2 alone;
+- the chamber transducers' innovation of m, with the gain L1, along (eta, 1)/(1 + eta^2),
+  which leaves P_L alone. The angle sees P_L but never m, which sets the valve's flow gains.
 
-The SMC's surface asks for a rate of P_L (:func:`exo.controllers.smc.sliding_mode_current`);
+The SMC's surface asks for a rate of P_L (:func:`exo.controllers.smc.sliding_mode_flow`);
 :func:`chamber_valve_current` inverts the direction-dependent flow map for the current that
 gives it.
 
-State, preallocated: ``pressures`` (P1, P2 Pa), ``history`` (the ring of past estimates of m,
-one per step) and ``cursor`` (as the angle ring's).
+State, preallocated: ``pressures`` (P1, P2 Pa), ``history`` (the ring of past estimates of
+m, one per step) and ``cursor`` (as the angle ring's).
 """
 
 from typing import NamedTuple
@@ -29,10 +29,10 @@ from exo.physics.hydraulics import MIN_VOLUME, chamber_pressures, orifice
 
 
 class ChamberState(NamedTuple):
-    """The estimate of the chamber pressures and the ring of its past mean pressures."""
+    """The estimate of the chamber pressures and the ring of its past sums m = eta*P1 + P2."""
 
     pressures: object  # float64[2]: P1, P2 (Pa)
-    history: object  # float64[n]: past mean pressures m (Pa)
+    history: object  # float64[n]: past sums m (Pa)
     cursor: object  # int64[2]: samples recorded, the newest one's slot
 
 
@@ -40,7 +40,7 @@ def null_pressures(servo, load_pressure):
     """(P1, P2) in Pa at rest with P1 - eta*P2 = ``load_pressure`` (Pa) and P1 + P2 =
     Ps + Pt, the null the plant starts from (``docs/physics.md`` §7)."""
     chambers = servo.chambers
-    eta = chambers.displacement_2 / chambers.displacement_1
+    eta = chambers.eta
     total = servo.supply_pressure + chambers.tank_pressure
     chamber_2 = (total - load_pressure) / (1.0 + eta)
     return total - chamber_2, chamber_2
@@ -52,15 +52,14 @@ def new_state(observer_gains, servo, load_pressure):
     if not servo.chambers.two_chamber:
         return ChamberState(np.zeros(2), np.zeros(1), np.zeros(2, dtype=np.int64))
     pressures = np.array(null_pressures(servo, load_pressure), dtype=np.float64)
-    history = np.full(history_length(observer_gains), mean_pressure(servo.chambers, *pressures))
+    history = np.full(history_length(observer_gains), pressure_sum(servo.chambers, *pressures))
     return ChamberState(pressures, history, np.zeros(2, dtype=np.int64))
 
 
 @kernel
-def mean_pressure(chambers, chamber_1, chamber_2):
-    """m = (eta*P1 + P2)/(1 + eta^2) (Pa): the chamber pressures' part that P_L misses."""
-    eta = chambers.displacement_2 / chambers.displacement_1
-    return (eta * chamber_1 + chamber_2) / (1.0 + eta * eta)
+def pressure_sum(chambers, chamber_1, chamber_2):
+    """m = eta*P1 + P2 (Pa): the chamber pressures' part that P_L misses."""
+    return chambers.eta * chamber_1 + chamber_2
 
 
 @kernel
@@ -91,7 +90,7 @@ def chamber_valve_current(pressure_rate, angle, velocity, chamber_1, chamber_2, 
     chambers = model.chambers
     space_1, space_2 = chamber_volumes(chambers, angle)
     stiffness_1 = chambers.bulk_modulus / space_1
-    weight_2 = chambers.displacement_2 / chambers.displacement_1 * chambers.bulk_modulus / space_2
+    weight_2 = chambers.eta * chambers.bulk_modulus / space_2
     flow = (
         pressure_rate
         + (stiffness_1 * chambers.displacement_1 + weight_2 * chambers.displacement_2) * velocity
@@ -119,7 +118,7 @@ def chamber_observer_step(estimate, history, cursor, state, measured, valve_curr
     velocity, P_L, P1, P2 Pa); see the module docstring."""
     h = gains.timestep
     chambers = model.chambers
-    eta = chambers.displacement_2 / chambers.displacement_1
+    eta = chambers.eta
     spread = 1.0 + eta * eta
     angle = estimate[0]
     velocity = estimate[1]
@@ -128,15 +127,15 @@ def chamber_observer_step(estimate, history, cursor, state, measured, valve_curr
         + past_angle(history, cursor, gains.delay_2, h)
     )
     innovation = measured[0] - seen
-    seen_mean = 0.5 * (
+    seen_sum = 0.5 * (
         past_angle(state.history, state.cursor, gains.delay_1, h)
         + past_angle(state.history, state.cursor, gains.delay_2, h)
     )
-    mean_innovation = mean_pressure(chambers, measured[3], measured[4]) - seen_mean
+    sum_innovation = pressure_sum(chambers, measured[3], measured[4]) - seen_sum
     load_correction = h * gains.gain_pressure * innovation / spread
-    mean_correction = h * gains.gain_angle * mean_innovation
-    chamber_1 = state.pressures[0] + load_correction + eta * mean_correction
-    chamber_2 = state.pressures[1] - eta * load_correction + mean_correction
+    sum_correction = h * gains.gain_angle * sum_innovation / spread
+    chamber_1 = state.pressures[0] + load_correction + eta * sum_correction
+    chamber_2 = state.pressures[1] - eta * load_correction + sum_correction
     chamber_1, chamber_2 = chamber_pressures(
         chamber_1, chamber_2, angle, velocity, valve_current, h, chambers.bulk_modulus,
         chambers.opening_gain, model.supply_pressure, chambers.tank_pressure,
@@ -155,4 +154,4 @@ def chamber_observer_step(estimate, history, cursor, state, measured, valve_curr
     state.pressures[0] = chamber_1
     state.pressures[1] = chamber_2
     record_angle(history, cursor, angle)
-    record_angle(state.history, state.cursor, mean_pressure(chambers, chamber_1, chamber_2))
+    record_angle(state.history, state.cursor, pressure_sum(chambers, chamber_1, chamber_2))

@@ -148,7 +148,7 @@ def chamber_sliding_mode_current(angle, velocity, chamber_1, chamber_2, ref, ref
     """Valve current (V) for the state, the chamber pressures P1 and P2 (Pa) and the
     reference, through the two-chamber flow map: the surface's rate of P_L inverted by
     :func:`exo.controllers.chambers.chamber_valve_current`."""
-    eta = model.chambers.displacement_2 / model.chambers.displacement_1
+    eta = model.chambers.eta
     pressure = chamber_1 - eta * chamber_2
     flow_cmd = sliding_mode_flow(
         angle, velocity, pressure, ref, ref1, ref2, ref3, inertia, load_torque,

@@ -157,8 +157,8 @@ def test_the_chamber_transducers_report_the_chamber_pressures_late():
         np.testing.assert_allclose(late[1:lag], true[0], rtol=1e-9)
 
 
-def test_the_observer_corrects_its_mean_pressure_from_the_transducers():
-    # a wrong mean pressure, invisible to the angle, decays to the measured one; P_L and
+def test_the_observer_corrects_its_pressure_sum_from_the_transducers():
+    # a wrong sum eta*P1 + P2, invisible to the angle, decays to the measured one; P_L and
     # the motion are left alone (no leakage: the null is then a rest)
     the_scenario = scenario.load(
         "paper-bench", [TWO_CHAMBER, "sensor.delay=0.05", "plant.hydraulics.leakage=0"]
@@ -169,7 +169,7 @@ def test_the_observer_corrects_its_mean_pressure_from_the_transducers():
     true_1, true_2 = state.chambers.pressures
     eta = HYDRAULICS.eta
     state.chambers.pressures[:] = true_1 + eta * 2e5, true_2 + 2e5  # P_L unchanged
-    state.chambers.history[:] = chambers.mean_pressure(SERVO.chambers, *state.chambers.pressures)
+    state.chambers.history[:] = chambers.pressure_sum(SERVO.chambers, *state.chambers.pressures)
     measured = (0.0, 0.0, 0.0, true_1, true_2)
     steps = round(20 * gains.observer.delay_1 / gains.observer.timestep)
     for _ in range(steps):

@@ -29,6 +29,7 @@ class ChamberModel(NamedTuple):
     volume_2: float = 0.0  # V2 at theta = 0, m^3
     displacement_1: float = 0.0  # Omega1*R, m^3/rad
     displacement_2: float = 0.0  # Omega2*R, m^3/rad
+    eta: float = 0.0  # Omega2/Omega1
     opening_gain: float = 0.0  # Cd*w*sqrt(2/rho)*Kv: metering per volt, m^3/(s V sqrt(Pa))
     tank_pressure: float = 0.0  # Pt, Pa
     laminar_pressure: float = 1.0  # p_cr, Pa

@@ -195,6 +195,7 @@ class HydraulicParameters(Settings):
             volume_2=self.volume_2,
             displacement_1=self.displacement,
             displacement_2=self.area_2 * self.radius,
+            eta=self.eta,
             opening_gain=self.chamber_orifice_coefficient * self.valve_gain,
             tank_pressure=self.tank_pressure,
             laminar_pressure=self.laminar_pressure,
