@@ -17,6 +17,7 @@ import pytest
 from exo.controllers import registry
 
 from exo.core import dotted
+from exo.core.load import HIP
 from exo.core.signals import SIGNAL_KINDS, SignalSettings, evaluate, signal
 from exo.physics import gait
 from exo.physics.hydraulics import HydraulicParameters
@@ -58,7 +59,12 @@ def exo(*args, cwd=None):
          "plant.hydraulics.servo_model two-chamber only (this scenario's is load-pressure)"),
         ("hip-gait", "controller.nominal.hydraulics.tank_pressure=1e5",
          "scenario key 'controller.nominal.hydraulics.tank_pressure' applies to "
-         "plant.hydraulics only (the controllers' servo model has no tank_pressure)"),
+         "controller.nominal.hydraulics.servo_model two-chamber only (this scenario's is "
+         "load-pressure)"),
+        ("hip-gait-two-chamber", "controller.nominal.hydraulics.laminar_pressure=1e5",
+         "scenario key 'controller.nominal.hydraulics.laminar_pressure' applies to "
+         "controller.nominal.hydraulics.servo_model two-chamber only (this scenario's is "
+         "load-pressure)"),
         ("hip-gait", "reference.frequency=2.0",
          "scenario key 'reference.frequency' applies to reference.kind sine or chirp only "
          "(this scenario's reference.kind is gait)"),
@@ -75,7 +81,7 @@ def test_a_key_that_does_not_apply_exits_2_with_one_line(tmp_path, name, setting
     assert "Traceback" not in result.stderr and not out.exists()
 
 
-def test_the_controllers_believe_only_the_load_pressure_servo(tmp_path):
+def test_the_controllers_believe_the_two_chamber_servo_only_where_the_plant_is(tmp_path):
     setting = "controller.nominal.hydraulics.servo_model=two-chamber"
     result = exo("run", "hip-gait", "--set", setting, "--out", str(tmp_path / "run"))
     assert result.returncode == 2
@@ -87,17 +93,22 @@ def test_the_controllers_believe_only_the_load_pressure_servo(tmp_path):
 def _perturbed(hydraulics, name):
     value = getattr(hydraulics, name)
     if isinstance(value, str):
-        return {"servo_model": "two-chamber"}
+        other = "load-pressure" if value == "two-chamber" else "two-chamber"
+        return {"servo_model": other}
     return {name: value * 1.1 if value else 1e5}
 
 
-def test_the_believed_hydraulics_are_exactly_what_the_servo_model_reads():
-    base = HydraulicParameters(supply_pressure=8e6)
+@pytest.mark.parametrize("servo_model", ["load-pressure", "two-chamber"])
+def test_the_believed_hydraulics_are_exactly_what_the_servo_model_reads(servo_model):
+    base = HydraulicParameters(supply_pressure=8e6, servo_model=servo_model)
+    reads = scenario.SERVO_MODEL_READS
+    if servo_model == "two-chamber":
+        reads += scenario.TWO_CHAMBER_KEYS
     for name in HydraulicParameters.model_fields:
         changed = base.model_copy(update=_perturbed(base, name)).servo_coefficients()
-        assert (changed != base.servo_coefficients()) == (name in scenario.SERVO_MODEL_READS), name
+        assert (changed != base.servo_coefficients()) == (name in reads), name
     believed = set(scenario.NominalHydraulics.model_fields)
-    assert believed == {*scenario.SERVO_MODEL_READS, "servo_model"}
+    assert believed == {*scenario.SERVO_MODEL_READS, *scenario.TWO_CHAMBER_KEYS}
 
 
 @pytest.mark.parametrize("kind", sorted(SIGNAL_KINDS))
@@ -127,7 +138,9 @@ def test_a_sit_to_stand_ignores_the_gait_keys_it_lacks():
         )
     )
     for t in np.linspace(0.0, 6.0, 61):
-        assert references.leg_reference(other, 0, t) == references.leg_reference(reference, 0, t)
+        assert references.leg_reference(other, 0, HIP, t) == references.leg_reference(
+            reference, 0, HIP, t
+        )
     assert set(references.SitToStandSettings.model_fields) == {"kind", "stride_time", "sit_angles"}
 
 
@@ -148,7 +161,7 @@ def _what_the_domain_builds(the_scenario):
     return (
         domain.spec(the_scenario).to_xml(),
         repr(domain.nominal_loads(the_scenario)),
-        repr(domain.model_parts(the_scenario)),
+        repr(domain.parts(the_scenario)),
         domain.wearer_gain(the_scenario),
     )
 
@@ -162,7 +175,7 @@ def test_a_domains_sections_are_the_keys_that_change_what_it_builds(domain):
     for key, value in PERTURBATIONS.items():
         changed = scenario.apply_assignments(raw, [f"{key}={value}"])
         built = _what_the_domain_builds(scenario.Scenario.model_validate(changed))
-        sections = DOMAINS[domain].SECTIONS
+        sections = DOMAINS[domain].sections
         owned = any(key == entry or key.startswith(f"{entry}.") for entry in sections)
         assert (built != base) == owned, key
 

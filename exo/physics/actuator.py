@@ -24,8 +24,9 @@ import threading
 
 import mujoco
 
+from exo.core.chambers import chamber_pressures
 from exo.core.kernel import kernel
-from exo.physics.hydraulics import chamber_pressures, load_pressure_step, spool_stroke
+from exo.physics.hydraulics import load_pressure_step, spool_stroke
 
 LOAD_PRESSURE, TWO_CHAMBER = 0, 1
 MODELS = {"load-pressure": LOAD_PRESSURE, "two-chamber": TWO_CHAMBER}

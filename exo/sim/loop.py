@@ -15,7 +15,11 @@ servo (each drives one joint of its own leg: servo k is on leg k), per wearer jo
 position servo on the reference), per wearer torque and per logged sensor, so a domain that
 lacks a part simply has none of it. A trace row holds ``t``, then :data:`SERVO_COLUMNS` for
 every servo, two columns (angle and reference) for every wearer joint, one per logged
-sensor, and the two chamber pressures P1 and P2 (Pa) of every two-chamber servo.
+sensor, and the two chamber pressures P1 and P2 (Pa) of every two-chamber servo and their
+late measurements. A two-chamber servo's chamber transducers are the delayed
+``actuatorfrc`` sensors of two force-free gauge actuators
+(:func:`exo.sim.domains.parts.add_chamber_gauges`) whose ``ctrl`` the loop sets to P1 and P2
+every step.
 """
 
 import math
@@ -57,8 +61,8 @@ WEARER_JOINT_COLUMNS = 2  # a wearer joint's angle and its reference, rad
 (
     VALVE, PRESSURE_ACT, ANGLE_SENSOR, VELOCITY_SENSOR, TORQUE_SENSOR, SERVO_QPOS, SERVO_QVEL,
     SERVO_JOINT, JOINT_CTRL, JOINT_GAIT, JOINT_LEG, JOINT_QPOS, WEARER_CTRL, WEARER_SERVO,
-    GAUGE_SENSOR, CHAMBER_ACT, CHAMBER_SERVO,
-) = range(17)  # fmt: skip
+    GAUGE_SENSOR, CHAMBER_ACT, CHAMBER_SERVO, CHAMBER_GAUGE, CHAMBER_SENSOR,
+) = range(19)  # fmt: skip
 VALVE_LIMIT, DISPLACEMENT, JOINT_LEAD = range(3)
 SERVO_ROWS = (
     VALVE, PRESSURE_ACT, ANGLE_SENSOR, VELOCITY_SENSOR, TORQUE_SENSOR, SERVO_QPOS, SERVO_QVEL,
@@ -78,14 +82,16 @@ class Layout(NamedTuple):
     (exo.core.load.HIP, KNEE or ANKLE); a wearer joint's JOINT_CTRL, JOINT_GAIT (the same
     HIP, KNEE or ANKLE), JOINT_LEG (the leg it is on) and JOINT_QPOS; a wearer torque's
     WEARER_CTRL and WEARER_SERVO; a logged sensor's GAUGE_SENSOR; a two-chamber servo's
-    CHAMBER_ACT (the act address of P2) and CHAMBER_SERVO. ``value[VALVE_LIMIT, servo]`` is
-    the plant's valve limit (V), ``value[DISPLACEMENT, servo]`` its Omega1*R (m^3/rad),
-    ``value[JOINT_LEAD, joint]`` how far (s) a wearer joint's target leads its reference.
-    (Two arrays, not one per row: the compiled loop passes them by reference count, which
-    costs per array.)
+    CHAMBER_ACT (the act address of P2), CHAMBER_SERVO, CHAMBER_GAUGE (the ctrl index of its
+    P1 gauge, P2's the next) and CHAMBER_SENSOR (the sensordata address of P1's late
+    reading, P2's the next); every servo is two-chamber or none is.
+    ``value[VALVE_LIMIT, servo]`` is the plant's valve limit (V), ``value[DISPLACEMENT,
+    servo]`` its Omega1*R (m^3/rad), ``value[JOINT_LEAD, joint]`` how far (s) a wearer
+    joint's target leads its reference. (Two arrays, not one per row: the compiled loop
+    passes them by reference count, which costs per array.)
     """
 
-    index: object  # int64[17, width]
+    index: object  # int64[19, width]
     value: object  # float64[3, width]
     servos: int
     wearer_joints: int
@@ -94,7 +100,7 @@ class Layout(NamedTuple):
     chambers: int
     wearer_gain: float  # N m per N m/kg of normative moment (fraction * body mass)
     chamber_eta: float  # Omega2/Omega1 of the plant: P1 = P_L + eta*P2
-    columns: int  # trace columns: 1 + servos*SERVO_WIDTH + wearer_joints*2 + gauges + 2*chambers
+    columns: int  # trace columns: 1 + servos*SERVO_WIDTH + wearer_joints*2 + gauges + 4*chambers
 
     def entries(self, row, values=False):
         """The used entries of an index row (or, with ``values``, of a value row)."""
@@ -103,7 +109,8 @@ class Layout(NamedTuple):
             return self.value[row, :count]
         counts = {WEARER_CTRL: self.wearers, WEARER_SERVO: self.wearers,
                   GAUGE_SENSOR: self.gauges, CHAMBER_ACT: self.chambers,
-                  CHAMBER_SERVO: self.chambers}  # fmt: skip
+                  CHAMBER_SERVO: self.chambers, CHAMBER_GAUGE: self.chambers,
+                  CHAMBER_SENSOR: self.chambers}  # fmt: skip
         count = self.wearer_joints if row in JOINT_ROWS else counts.get(row, self.servos)
         return self.index[row, :count]
 
@@ -166,6 +173,27 @@ def measured(sensordata, layout, servo, noise):
 
 
 @kernel
+def chamber_measured(sensordata, layout, servo):
+    """The late chamber pressures (P1, P2) in Pa the controller of ``servo`` sees: NaN
+    where the servo has no chambers."""
+    if layout.chambers == 0:
+        return math.nan, math.nan
+    address = layout.index[CHAMBER_SENSOR, servo]
+    return sensordata[address], sensordata[address + 1]
+
+
+@kernel
+def set_chamber_gauges(act, ctrl, layout):
+    """Hand each two-chamber servo's P1 and P2 (Pa) to its gauges, which MuJoCo delays."""
+    index = layout.index
+    for chamber in range(layout.chambers):
+        chamber_2 = act[index[CHAMBER_ACT, chamber]]
+        pressure = act[index[PRESSURE_ACT, index[CHAMBER_SERVO, chamber]]]
+        ctrl[index[CHAMBER_GAUGE, chamber]] = pressure + layout.chamber_eta * chamber_2
+        ctrl[index[CHAMBER_GAUGE, chamber] + 1] = chamber_2
+
+
+@kernel
 def record(t, qpos, qvel, act, sensordata, layout, last):
     """Complete ``last`` with the plant's state at t: the trace row."""
     index = layout.index
@@ -186,8 +214,8 @@ def record(t, qpos, qvel, act, sensordata, layout, last):
     for chamber in range(layout.chambers):
         chamber_2 = act[index[CHAMBER_ACT, chamber]]
         pressure = act[index[PRESSURE_ACT, index[CHAMBER_SERVO, chamber]]]
-        last[first_chamber + 2 * chamber] = pressure + layout.chamber_eta * chamber_2
-        last[first_chamber + 2 * chamber + 1] = chamber_2
+        last[first_chamber + 4 * chamber] = pressure + layout.chamber_eta * chamber_2
+        last[first_chamber + 4 * chamber + 1] = chamber_2
 
 
 @kernel
@@ -226,10 +254,12 @@ def run_steps(
     index = layout.index
     last = state.last
     first_joint = 1 + layout.servos * SERVO_WIDTH
+    first_chamber = first_joint + WEARER_JOINT_COLUMNS * layout.wearer_joints + layout.gauges
     to_control = -first_step % cfg.control_every  # steps until the next control, log row
     to_log = -first_step % cfg.log_every
     for k in range(steps):
         physics_step1(model, data)
+        set_chamber_gauges(act, ctrl, layout)
         for servo in range(layout.servos):
             driven = index[SERVO_JOINT, servo]
             pose = leg_reference(cfg.reference, servo, driven, t)
@@ -253,7 +283,9 @@ def run_steps(
                     state.noise[k, servo, 1],
                     state.noise[k, servo, 2],
                 )
-            late = measured(sensordata, layout, servo, noise)
+            angle, velocity, pressure = measured(sensordata, layout, servo, noise)
+            chamber_1, chamber_2 = chamber_measured(sensordata, layout, servo)
+            late = (angle, velocity, pressure, chamber_1, chamber_2)
             reference = pose[driven]
             current, theta_hat, load_torque = registry.step(
                 cfg.controllers[servo], state.controllers[servo], t, late, reference, pose
@@ -268,6 +300,9 @@ def run_steps(
             last[servo_column(servo, OMEGA_REF)] = reference[1]
             last[servo_column(servo, VALVE_CURRENT)] = current
             last[servo_column(servo, LOAD_TORQUE)] = load_torque
+            if layout.chambers > 0:
+                last[first_chamber + 4 * servo + 2] = chamber_1
+                last[first_chamber + 4 * servo + 3] = chamber_2
         to_control = cfg.control_every - 1 if to_control == 0 else to_control - 1
         if to_log == 0 and row < log.shape[0]:
             record(t, qpos, qvel, act, sensordata, layout, last)

@@ -139,10 +139,13 @@ def initial_state(model, data, scenario, cfg, pressure=None, the_domain=None):
     chambers = zip(
         layout.entries(loop.CHAMBER_ACT), layout.entries(loop.CHAMBER_SERVO), strict=True
     )
-    for chamber, s in chambers:
-        data.act[chamber] = hydraulics.null_pressures(pressures[s])[1]
-    mujoco.mj_forward(model, data)
     rest = {}
+    for c, (chamber, s) in enumerate(chambers):
+        data.act[chamber] = hydraulics.null_pressures(pressures[s])[1]
+        gauge, sensor = layout.index[loop.CHAMBER_GAUGE, c], layout.index[loop.CHAMBER_SENSOR, c]
+        data.ctrl[gauge : gauge + 2] = hydraulics.null_pressures(pressures[s])
+        rest[sensor], rest[sensor + 1] = hydraulics.null_pressures(pressures[s])
+    mujoco.mj_forward(model, data)
     for s in range(layout.servos):
         rest[layout.index[loop.ANGLE_SENSOR, s]] = angles[s]
         rest[layout.index[loop.VELOCITY_SENSOR, s]] = 0.0

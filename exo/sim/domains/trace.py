@@ -56,6 +56,22 @@ class JointTrace(NamedTuple):
     reference: str  # rad
 
 
+class ChamberTrace(NamedTuple):
+    """A two-chamber servo's chamber pressures and their late measurements (Pa)."""
+
+    pressure_1: str
+    pressure_2: str
+    measured_1: str  # late, as the chamber transducers report it
+    measured_2: str
+
+
+CHAMBER_COLUMNS = ("pressure_1", "pressure_2", "pressure_measured_1", "pressure_measured_2")
+CHAMBER_LABELS = (
+    "chamber 1 pressure", "chamber 2 pressure", "measured chamber 1 pressure (late)",
+    "measured chamber 2 pressure (late)",
+)  # fmt: skip
+
+
 class TraceLayout(NamedTuple):
     """Every column of a domain's trace with its unit and label, and their roles."""
 
@@ -65,6 +81,7 @@ class TraceLayout(NamedTuple):
     servos: tuple  # ServoTrace
     wearer_joints: tuple  # JointTrace
     gauges: tuple  # exo.sim.domains.parts.Gauge
+    chambers: tuple = ()  # ChamberTrace, one per two-chamber servo
 
     def posed_joints(self):
         """{MJCF joint: (its trace column, its reference's column)} of every joint a video
@@ -85,7 +102,7 @@ class TraceLayout(NamedTuple):
 
 def layout(parts, two_chamber_servos=False):
     """The TraceLayout of a domain's Parts; ``two_chamber_servos``: every servo is the
-    two-chamber one, whose chamber pressures are logged."""
+    two-chamber one, whose chamber pressures and their late measurements are logged."""
     names, units, labels = ["t"], ["s"], ["time"]
     servos = []
     for servo in parts.servos:
@@ -106,10 +123,13 @@ def layout(parts, two_chamber_servos=False):
     names += [gauge.column for gauge in parts.gauges]
     units += [gauge.unit for gauge in parts.gauges]
     labels += [gauge.column.replace("_", " ") for gauge in parts.gauges]
+    chambers = []
     if two_chamber_servos:
         for servo, trace in zip(parts.servos, servos, strict=True):
-            names += ["pressure_1" + servo.suffix, "pressure_2" + servo.suffix]
-            units += ["Pa", "Pa"]
-            labels += [f"{trace.label} chamber 1 pressure", f"{trace.label} chamber 2 pressure"]
+            columns = tuple(name + servo.suffix for name in CHAMBER_COLUMNS)
+            chambers.append(ChamberTrace(*columns))
+            names += columns
+            units += ["Pa"] * len(columns)
+            labels += [f"{trace.label} {label}" for label in CHAMBER_LABELS]
     return TraceLayout(tuple(names), tuple(units), tuple(labels), tuple(servos), tuple(joints),
-                       tuple(parts.gauges))  # fmt: skip
+                       tuple(parts.gauges), tuple(chambers))  # fmt: skip
