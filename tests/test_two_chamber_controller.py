@@ -13,6 +13,7 @@ from exo.controllers.smc import chamber_sliding_mode_current, sliding_mode_flow
 from exo.core.servo_model import FRICTION_VELOCITY, seal_friction
 from exo.physics.hydraulics import HydraulicParameters
 from exo.sim import metrics, plant, scenario, simulation
+from exo.sim.domains import parts
 
 TWO_CHAMBER = "plant.hydraulics.servo_model=two-chamber"
 HYDRAULICS = HydraulicParameters(servo_model="two-chamber")
@@ -243,3 +244,26 @@ def test_a_belief_the_plant_cannot_have_is_refused_in_one_line(assignments, mess
     with pytest.raises(scenario.ScenarioError, match=message) as error:
         scenario.load("hip-gait", assignments)
     assert "\n" not in str(error.value)
+
+
+@pytest.mark.parametrize("name", ["hip-gait", "treadmill-walk"])
+def test_the_trace_declares_each_servos_chamber_columns_where_the_loop_writes_them(name):
+    the_scenario = scenario.load(name, [TWO_CHAMBER, "duration=0.05"])
+    domain = plant.domain(the_scenario)
+    layout = domain.trace(the_scenario)
+    compiled = parts.layout(plant.plant_model(the_scenario), domain.parts(the_scenario), 0.0)
+    assert len(layout.columns) == compiled.columns
+    assert len(layout.chambers) == len(layout.servos) == compiled.chambers
+    rollout = simulation.simulate(the_scenario)
+    eta = the_scenario.plant.hydraulics.eta
+    for servo, chamber in zip(layout.servos, layout.chambers, strict=True):
+        for column in chamber:
+            assert layout.units[layout.columns.index(column)] == "Pa"
+        p1, p2 = rollout.column(chamber.pressure_1), rollout.column(chamber.pressure_2)
+        np.testing.assert_allclose(p1 - eta * p2, rollout.column(servo.pressure), atol=1e-3)
+        if the_scenario.sensor.delay > 0:  # late transducers read the null the plant starts
+            # from (from row 1: row 0, as pressure_measured's, precedes the first reading)
+            late = rollout.column(chamber.measured_1), rollout.column(chamber.measured_2)
+            assert late[0][1] == pytest.approx(p1[0]) and late[1][1] == pytest.approx(p2[0])
+    plain = scenario.load(name, ["duration=0.05"])
+    assert plant.domain(plain).trace(plain).chambers == ()
