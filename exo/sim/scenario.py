@@ -56,14 +56,15 @@ RENAMED = {
     "controller.nominal.hydraulics.model": "controller.nominal.hydraulics.servo_model",
     "controller.period": "controller.control_period",
 }  # former key: its name now
-# the hydraulics a controller's ServoModel is computed from (``servo_coefficients``); the
-# others (the two-chamber model's, the spool's, the seals') no controller models yet
+# the hydraulics a controller's ServoModel is computed from (``servo_coefficients``), the
+# seal friction among them; a belief in the two-chamber servo reads TWO_CHAMBER_KEYS too; the
+# spool's no controller models
 SERVO_MODEL_READS = (
-    "area_1", "area_2", "radius", "viscous_friction", "bulk_modulus", "volume_1", "volume_2",
-    "leakage", "supply_pressure", "density", "discharge_coefficient", "area_gradient",
-    "valve_gain", "max_valve_current",
+    "servo_model", "area_1", "area_2", "radius", "viscous_friction", "bulk_modulus",
+    "volume_1", "volume_2", "leakage", "supply_pressure", "density", "discharge_coefficient",
+    "area_gradient", "valve_gain", "max_valve_current", "coulomb_friction",
 )  # fmt: skip
-TWO_CHAMBER_KEYS = ("tank_pressure", "laminar_pressure", "relief_pressure")  # of plant.hydraulics
+TWO_CHAMBER_KEYS = ("tank_pressure", "laminar_pressure", "relief_pressure")  # of the hydraulics
 
 
 class ScenarioError(ValueError):
@@ -164,13 +165,8 @@ def _believed(settings, what, names, **more):
 
 
 NominalHydraulics = _believed(
-    HydraulicParameters, "hydraulics", SERVO_MODEL_READS,
-    servo_model=(
-        Literal["load-pressure"] | None,
-        Field(None, description="the servo model the controllers compute with: load-pressure "
-                                "only (no controller models the two-chamber servo yet)"),
-    ),
-)  # fmt: skip
+    HydraulicParameters, "hydraulics", SERVO_MODEL_READS + TWO_CHAMBER_KEYS
+)
 NominalExo = _believed(ExoSettings, "exoskeleton", tuple(ExoSettings.model_fields))
 
 
@@ -312,11 +308,13 @@ class Scenario(_Section):
         for name in ("inertia", "leg_mass_scale"):
             if getattr(nominal, name) is None:
                 fill(nominal, "controller.nominal", name, getattr(self.plant, name))
-        for part, names in (("hydraulics", SERVO_MODEL_READS), ("exo", ExoSettings.model_fields)):
+        for part, names in (("hydraulics", _believed_reads(nominal.hydraulics, self.plant)),
+                            ("exo", ExoSettings.model_fields)):  # fmt: skip
             believed, plant = getattr(nominal, part), getattr(self.plant, part)
             for name in names:
                 if getattr(believed, name) is None:
                     fill(believed, f"controller.nominal.{part}", name, getattr(plant, name))
+        _believable(nominal.hydraulics, self.plant.hydraulics)
         reference = self.reference
         if reference.kind == "gait" and reference.ramp_time is None:
             fill(reference, "reference", "ramp_time", reference.stride_time)
@@ -425,6 +423,12 @@ def applies(key, scenario):
 def _misplaced(key, scenario):
     """Why the dotted ``key`` changes nothing in ``scenario`` (one line), or None."""
     selection = scenario.domain, scenario.controller.kind, scenario.plant.hydraulics.servo_model
+    believed = scenario.controller.nominal.hydraulics.servo_model
+    if _believed_two_chamber(key) and believed != "two-chamber":
+        return (
+            f"scenario key '{key}' applies to controller.nominal.hydraulics.servo_model "
+            f"two-chamber only (this scenario's is {believed})"
+        )
     return _misplaced_in(key, *selection)
 
 
@@ -461,8 +465,40 @@ def _controller_kinds(key):
 
 
 def _two_chamber(key):
-    """Whether ``key`` is a plant hydraulics' key of the two-chamber servo model alone."""
-    return key in {f"plant.hydraulics.{name}" for name in TWO_CHAMBER_KEYS}
+    """Whether ``key`` is a hydraulics' key of the two-chamber servo model alone, the
+    plant's or the believed (which the plant must have)."""
+    return key in {f"plant.hydraulics.{name}" for name in TWO_CHAMBER_KEYS} or (
+        _believed_two_chamber(key)
+    )
+
+
+def _believed_two_chamber(key):
+    """Whether ``key`` is a believed hydraulics' key of the two-chamber servo model alone."""
+    return key in {f"controller.nominal.hydraulics.{name}" for name in TWO_CHAMBER_KEYS}
+
+
+def _believed_reads(believed, plant):
+    """The believed hydraulics' keys the controller reads: the two-chamber ones too where
+    it believes in (or, unset, follows the plant's) two-chamber servo."""
+    servo_model = believed.servo_model or plant.hydraulics.servo_model
+    return SERVO_MODEL_READS + (TWO_CHAMBER_KEYS if servo_model == "two-chamber" else ())
+
+
+def _believable(believed, plant):
+    """Refuse a belief in a servo part the plant lacks: chamber pressures (the controller
+    would read transducers that are not there) or seal friction."""
+    if believed.servo_model == "two-chamber" and plant.servo_model != "two-chamber":
+        raise ValueError(
+            "scenario key 'controller.nominal.hydraulics.servo_model' = two-chamber needs "
+            "plant.hydraulics.servo_model = two-chamber: a load-pressure plant has no chamber "
+            "pressures to measure"
+        )
+    if believed.coulomb_friction > 0 and plant.coulomb_friction == 0:
+        raise ValueError(
+            "scenario key 'controller.nominal.hydraulics.coulomb_friction' = "
+            f"{believed.coulomb_friction:g} N needs a plant with seal friction "
+            "(plant.hydraulics.coulomb_friction > 0)"
+        )
 
 
 def _format_error(error):
@@ -673,7 +709,8 @@ def _derived_lines(scenario):
     is one line."""
     derived = scenario.derived
     lines, copied = [], set()
-    for part, names in (("hydraulics", SERVO_MODEL_READS), ("exo", ExoSettings.model_fields)):
+    reads = _believed_reads(scenario.controller.nominal.hydraulics, scenario.plant)
+    for part, names in (("hydraulics", reads), ("exo", ExoSettings.model_fields)):
         keys = [f"controller.nominal.{part}.{name}" for name in names]
         if all(key in derived for key in keys):
             lines.append(f"controller.nominal.{part}.* = plant.{part}.*")
@@ -688,6 +725,8 @@ def _applies_to(key):
         return f"domain {_either(owners)}"
     if kinds := _controller_kinds(key):
         return f"controller.kind {_either(kinds)}"
+    if _believed_two_chamber(key):
+        return "controller.nominal.hydraulics.servo_model two-chamber"
     return "plant.hydraulics.servo_model two-chamber" if _two_chamber(key) else ""
 
 

@@ -66,7 +66,10 @@ class Domain:
         return tuple(nominal_load(model, s, load_model) for s in self.parts(scenario).servos)
 
     def wearer_gain(self, scenario):
-        """The wearer's own torque per normative moment, N m per N m/kg."""
+        """The wearer's own torque per normative moment, N m per N m/kg; 0 where the
+        domain has no wearer torque."""
+        if not self.parts(scenario).wearers:
+            return 0.0
         return scenario.wearer.hip_torque_fraction * scenario.subject.mass
 
     def place(self, model, data):
