@@ -48,9 +48,5 @@ class PaperBench(Domain):
     def nominal_loads(self, scenario):
         return nominal_loads(scenario)
 
-    def wearer_gain(self, scenario):
-        """No wearer on the bench."""
-        return 0.0
-
 
 DOMAIN = PaperBench()
