@@ -22,7 +22,7 @@ m, one per step) and ``cursor`` (as the angle ring's).
 from typing import NamedTuple
 
 import numpy as np
-from exo.controllers.observer import history_length, past_angle, record_angle
+from exo.controllers.observer import history_length, past_angle, record_angle, rotor_step
 
 from exo.core.chambers import MIN_VOLUME, chamber_pressures, orifice
 from exo.core.kernel import kernel
@@ -142,16 +142,9 @@ def chamber_observer_step(estimate, history, cursor, state, measured, valve_curr
         chambers.volume_1, chambers.volume_2, chambers.displacement_1, chambers.displacement_2,
         chambers.leakage, chambers.laminar_pressure, chambers.relief,
     )  # fmt: skip
-    pressure = chamber_1 - eta * chamber_2
-    drive = (model.displacement * pressure - load_torque) / inertia
-    velocity = (velocity + h * (drive + gains.gain_velocity * innovation)) / (
-        1.0 + h * model.damping / inertia
-    )
-    angle = angle + h * (velocity + gains.gain_angle * innovation)
-    estimate[0] = angle
-    estimate[1] = velocity
-    estimate[2] = pressure
+    rotor_step(estimate, model, gains, chamber_1 - eta * chamber_2, inertia, load_torque,
+               innovation, h)  # fmt: skip
     state.pressures[0] = chamber_1
     state.pressures[1] = chamber_2
-    record_angle(history, cursor, angle)
+    record_angle(history, cursor, estimate[0])
     record_angle(state.history, state.cursor, pressure_sum(chambers, chamber_1, chamber_2))

@@ -143,6 +143,21 @@ def record_angle(history, cursor, angle):
 
 
 @kernel
+def rotor_step(estimate, model, gains, pressure, inertia, load_torque, innovation, h):
+    """Advance the estimated angle and velocity of ``estimate`` over ``h`` (s) under the
+    load ``pressure`` (Pa), semi-implicitly in the damping, with the angle ``innovation``
+    (rad) weighted by the observer's gains; store the pressure as the estimate's third."""
+    angle, velocity = estimate[0], estimate[1]
+    drive = (model.displacement * pressure - load_torque) / inertia
+    velocity = (velocity + h * (drive + gains.gain_velocity * innovation)) / (
+        1.0 + h * model.damping / inertia
+    )
+    estimate[0] = angle + h * (velocity + gains.gain_angle * innovation)
+    estimate[1] = velocity
+    estimate[2] = pressure
+
+
+@kernel
 def observer_step(
     estimate,
     history,
@@ -163,7 +178,6 @@ def observer_step(
     the new velocity.
     """
     h = gains.timestep
-    angle = estimate[0]
     velocity = estimate[1]
     pressure = estimate[2]
     seen = 0.5 * (
@@ -178,12 +192,5 @@ def observer_step(
     opening = h * model.flow_gain * abs(valve_current)
     pressure = orifice_step(explicit, opening, model.supply_pressure, sign)
     pressure = min(max(pressure, model.min_pressure), model.supply_pressure)
-    drive = (model.displacement * pressure - load_torque) / inertia
-    velocity = (velocity + h * (drive + gains.gain_velocity * innovation)) / (
-        1.0 + h * model.damping / inertia
-    )
-    angle = angle + h * (velocity + gains.gain_angle * innovation)
-    estimate[0] = angle
-    estimate[1] = velocity
-    estimate[2] = pressure
-    record_angle(history, cursor, angle)
+    rotor_step(estimate, model, gains, pressure, inertia, load_torque, innovation, h)
+    record_angle(history, cursor, estimate[0])
