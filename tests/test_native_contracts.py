@@ -67,7 +67,7 @@ def test_without_numba_the_python_path_runs_and_says_so_once():
     code = (
         "import sys; sys.modules['numba'] = None\n"
         "from exo.sim import scenario, simulation\n"
-        "s = scenario.load('paper-bench', ['duration=0.05'])\n"
+        "s = scenario.load('paper-bench', ['duration=0.35'])  # long enough to want native\n"
         "a = simulation.simulate(s); b = simulation.simulate(s)\n"
         "print(a.backend, b.backend)\n"
     )
@@ -75,6 +75,22 @@ def test_without_numba_the_python_path_runs_and_says_so_once():
     assert result.returncode == 0, result.stderr
     assert result.stdout.split() == ["python", "python"]
     assert result.stderr.count("native path unavailable") == 1
+
+
+@needs_numba
+def test_auto_runs_a_short_run_in_python_without_importing_numba_and_a_long_one_native():
+    code = (
+        "import sys\n"
+        "from exo.sim import scenario, simulation\n"
+        "short = simulation.simulate(scenario.load('hip-gait', ['duration=0.01']))\n"
+        "print(short.backend, 'numba' in sys.modules)\n"
+        "long = simulation.ClosedLoop(scenario.load('hip-gait', ['duration=0.3']))\n"
+        "print(long.backend, 'numba' in sys.modules)\n"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.split() == ["python", "False", "native", "True"]
+    assert simulation.NATIVE_MIN_STEPS == 3000  # 0.3 s at 0.1 ms is the first native run
 
 
 @needs_numba
@@ -87,7 +103,7 @@ def test_bench_json_has_the_promised_figures():
     assert result.returncode == 0, result.stderr
     figures = json.loads(result.stdout)
     for key in ("bare_steps_per_s", "python_steps_per_s", "native_steps_per_s", "native_ratio",
-                "realtime_factor", "batch_scaling"):  # fmt: skip
+                "realtime_factor", "batch_scaling", "startup_ratio"):  # fmt: skip
         assert figures[key] > 0
     assert figures["native_ratio"] == pytest.approx(
         figures["native_steps_per_s"] / figures["bare_steps_per_s"]

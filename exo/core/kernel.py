@@ -2,22 +2,34 @@
 
 A kernel is a plain Python function of floats, tuples and preallocated numpy arrays.
 Called from Python it runs as written (the readable reference); called from a
-numba-compiled function it is compiled into it unchanged. Without numba the marker
-does nothing and everything runs in Python.
+numba-compiled function it is compiled into it unchanged. Marking costs nothing: numba is
+imported only when the native path starts (:func:`compile_with`), so a short run on the
+Python path never pays numba's start-up.
 
 Write powers as products (``x * x * x``, not ``x**3``): Python computes ``**`` with
 ``pow`` and numba with multiplications, and a last-bit difference can grow, near the
 valve's limits, into visibly different traces.
 """
 
-try:
-    from numba.extending import register_jitable as _register_jitable
-except ImportError:  # numba is optional: the Python path needs nothing of it
-    _register_jitable = None
+_marked = []
+_register = None
 
 
 def kernel(function):
     """Mark ``function`` as compilable per-step math; returns it unchanged."""
-    if _register_jitable is None:
-        return function
-    return _register_jitable(function)
+    if _register is None:
+        _marked.append(function)
+    else:
+        _register(function)
+    return function
+
+
+def compile_with(register_jitable):
+    """Hand every kernel marked so far, and each one marked later, to numba's
+    ``register_jitable`` (called once, by :mod:`exo.sim.native`)."""
+    global _register
+    if _register is None:
+        _register = register_jitable
+        for function in _marked:
+            register_jitable(function)
+        _marked.clear()

@@ -15,8 +15,6 @@ when it fails) :func:`available` is False and the project runs the Python path.
 """
 
 import ctypes
-import hashlib
-import importlib.resources
 import os
 import pathlib
 import sys
@@ -24,7 +22,9 @@ import sys
 import mujoco
 import numpy as np
 
-_KERNEL_PACKAGES = ("exo.controllers", "exo.core", "exo.physics", "exo.sim", "exo.sim.domains")
+from exo.core import cache, kernel
+
+_KERNEL_PACKAGES = ("exo.controllers", "exo.core", "exo.physics", "exo.sim")
 _PROBE_XML = """<mujoco><size nuser_actuator="2"/><worldbody><body><joint name="j"/>
 <inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/></body></worldbody><actuator>
 <general joint="j" dyntype="user"/></actuator></mujoco>"""
@@ -57,32 +57,22 @@ def struct_offsets():
     return offsets
 
 
-def _cache_key(offsets):
-    digest = hashlib.sha256()
-    for package in _KERNEL_PACKAGES:
-        sources = importlib.resources.files(package).iterdir()
-        for source in sorted((s for s in sources if s.name.endswith(".py")), key=str):
-            digest.update(source.read_bytes())
-    digest.update(repr(sorted(offsets.items())).encode())
-    digest.update(f"{mujoco.__version__} {sys.version}".encode())
-    return digest.hexdigest()[:16]
-
-
 OFFSETS = struct_offsets()
 
 try:
     import numba
     from numba import types
     from numba.core import cgutils
-    from numba.core.extending import intrinsic, overload
+    from numba.core.extending import intrinsic, overload, register_jitable
 except Exception as error:  # noqa: BLE001 - any failure means: use the Python path
     numba = None
     UNAVAILABLE_REASON = f"numba could not be imported ({error})"
 else:
     UNAVAILABLE_REASON = ""
+    kernel.compile_with(register_jitable)
     if not os.environ.get("NUMBA_CACHE_DIR"):
-        _cache_root = pathlib.Path(os.environ.get("XDG_CACHE_HOME", pathlib.Path.home() / ".cache"))
-        numba.config.CACHE_DIR = str(_cache_root / "hydraulic-exo" / _cache_key(OFFSETS))
+        _key = cache.digest(_KERNEL_PACKAGES, sorted(OFFSETS.items()))
+        numba.config.CACHE_DIR = str(cache.root() / _key)
 
 _notified = False
 

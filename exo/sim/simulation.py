@@ -13,7 +13,7 @@ import numpy as np
 
 from exo.controllers import registry
 from exo.physics.actuator import hydraulic_callback
-from exo.sim import loop, native, plant, references
+from exo.sim import loop, plant, references
 from exo.sim.domains import parts
 from exo.sim.loop import BEYOND_ANGLE, NOT_FINITE, RUNNING, LoopConfig, LoopState
 
@@ -158,10 +158,20 @@ def initial_state(model, data, scenario, cfg, pressure=None, the_domain=None):
     return angles, pressures
 
 
-def choose_backend(requested):
-    """'native' or 'python' for a requested backend ('auto', 'native' or 'python')."""
-    if requested == "python":
+# Below this many steps "auto" runs Python: starting numba and loading the cached loop
+# (about 1.5 s) outlasts stepping that many in Python (about 0.3 ms a step on the gait).
+NATIVE_MIN_STEPS = 3000
+
+
+def choose_backend(requested, steps=None):
+    """'native' or 'python' for a requested backend ('auto', 'native' or 'python'); "auto"
+    runs Python for a run of fewer than ``NATIVE_MIN_STEPS`` steps."""
+    if requested == "python" or (
+        requested == "auto" and steps is not None and steps < NATIVE_MIN_STEPS
+    ):
         return "python"
+    from exo.sim import native  # imports numba: only when the native path may run
+
     if native.available():
         return "native"
     native.notify_fallback()
@@ -175,12 +185,12 @@ class ClosedLoop:
     def __init__(self, scenario, backend=None, controllers=None, the_domain=None):
         self.scenario = scenario
         self.domain = the_domain or plant.domain(scenario)
-        self.backend = choose_backend(backend or scenario.backend)
+        self.steps = int(round(scenario.duration / scenario.timestep))
+        self.backend = choose_backend(backend or scenario.backend, self.steps)
         self.model = plant.plant_model(scenario, self.domain)
         self.data = mujoco.MjData(self.model)
         self.cfg = loop_config(scenario, self.model, controllers, self.domain)
         self.trace_layout = self.domain.trace(scenario)
-        self.steps = int(round(scenario.duration / scenario.timestep))
         self.rows = self.steps // self.cfg.log_every + 1
         noise = scenario.sensor.noise
         self.noise_std = np.array([noise.angle, noise.velocity, noise.pressure])
@@ -220,6 +230,8 @@ class ClosedLoop:
         """Step up to ``steps`` more (to the end at most); returns the loop status."""
         m, d, cfg = self.model, self.data, self.cfg
         if self.backend == "native":
+            from exo.sim import native
+
             run_steps, handles, callback = (
                 native.run_steps,
                 (m._address, d._address),

@@ -16,8 +16,10 @@ and, for comparison with earlier releases, bare mj_step from rest with zero ctrl
 ``exo.sim.simulation`` runs with their set-up excluded. A reference from rest would time
 another motion (a walker collapsing, its contacts not the loop's). Then the real-time
 factor, batch throughput on one and on all cores (threads over the native loop, and
-processes for comparison), and the wall time of a 10 s ``exo run`` from a fresh process,
-start-up included.
+processes for comparison), the wall time of a 10 s ``exo run`` from a fresh process,
+start-up included, and the start-up ratio: a 0.01 s ``exo run`` from a fresh process
+against a fresh process that imports MuJoCo and loads the same model (the scenario's
+resolved MJCF), medians of five of each, interleaved.
 """
 
 import copy
@@ -150,6 +152,30 @@ def rollout_wall_time(name="hip-gait", assignments=(), duration=10.0):
         return time.perf_counter() - start
 
 
+def _process_wall_time(arguments):
+    start = time.perf_counter()
+    subprocess.run([sys.executable, *arguments], check=True, capture_output=True)
+    return time.perf_counter() - start
+
+
+def startup_wall_times(name="hip-gait", assignments=(), repeats=5):
+    """(exo run of 0.01 s, import mujoco and load the model) wall times from fresh
+    processes, s: medians of ``repeats`` of each, interleaved."""
+    settings = [arg for assignment in assignments for arg in ("--set", assignment)]
+    the_scenario = scenario.load(name, list(assignments))
+    runs, loads = [], []
+    with tempfile.TemporaryDirectory() as folder:
+        model_file = f"{folder}/model.xml"
+        with open(model_file, "w") as file:
+            file.write(plant.domain(the_scenario).spec(the_scenario).to_xml())
+        load = f"import mujoco; mujoco.MjModel.from_xml_path({model_file!r})"
+        for repeat in range(repeats):
+            run = ["-m", "exo", "run", name, *settings, "--set", "duration=0.01"]
+            runs.append(_process_wall_time([*run, "--out", f"{folder}/run{repeat}"]))
+            loads.append(_process_wall_time(["-c", load]))
+    return statistics.median(runs), statistics.median(loads)
+
+
 def measure(repeats=5, steps=100_000, workers=None, rollouts=None, name="hip-gait",
             assignments=()):  # fmt: skip
     """The benchmark's figures as a dict, on scenario ``name`` (with ``--set`` assignments).
@@ -199,6 +225,7 @@ def measure(repeats=5, steps=100_000, workers=None, rollouts=None, name="hip-gai
     processes = _median_rate(
         lambda: batch_steps_per_second(batch_run, rollouts, workers, processes=True), 3
     )
+    startup = startup_wall_times(name, assignments)
     return {
         "scenario": name,
         "set": list(assignments),
@@ -229,6 +256,9 @@ def measure(repeats=5, steps=100_000, workers=None, rollouts=None, name="hip-gai
         "batch_scaling": every / one,
         "batch_processes_steps_per_s_all": processes,
         "rollout_10s_wall_s": rollout_wall_time(name, assignments),
+        "startup_run_wall_s": startup[0],
+        "startup_load_wall_s": startup[1],
+        "startup_ratio": startup[0] / startup[1],
     }
 
 
@@ -269,5 +299,8 @@ def report(figures):
                 ratio=False,
             ),  # fmt: skip
             f"  {'10 s exo run, start-up included':48s} {f['rollout_10s_wall_s']:12.2f} s",
+            f"  {'start-up: 0.01 s exo run':48s} {f['startup_run_wall_s']:12.2f} s   "
+            f"{f['startup_ratio']:5.2f} of import mujoco + load the model "
+            f"({f['startup_load_wall_s']:.2f} s)",
         ]
     )

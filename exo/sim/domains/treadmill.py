@@ -20,11 +20,13 @@ ankle, so the foot keeps its pitch) make the stance foot move backwards at about
 which the belt's matches, and a lift of the knee and ankle in swing clears the belt.
 """
 
+import importlib.resources
 import math
 
 import mujoco
 import numpy as np
 
+from exo.core import cache
 from exo.core.load import HIP
 from exo.physics import anthropometry, gait, leg
 from exo.sim import references, walk_analysis
@@ -181,6 +183,14 @@ def nominal_model(scenario):
 
 
 _CORRECTIONS = {}  # (height, table, pelvic tilt, amplitude scale) -> _corrected_series(...)
+# What the fit depends on besides its key: the walker's geometry and the normative gait.
+_FIT_SOURCES = (
+    "exo.core",
+    "exo.physics",
+    "exo.sim",
+    "exo.models",
+    importlib.resources.files("exo") / "data",
+)
 
 
 class _Foot:
@@ -290,14 +300,17 @@ def stance_correction(scenario):
     key = (scenario.subject.height, scenario.subject.table, settings.pelvic_tilt,
            settings.amplitude_scale)  # fmt: skip
     if key not in _CORRECTIONS:
-        _CORRECTIONS[key] = _corrected_series(scenario)
+        fit = cache.arrays(
+            "treadmill-gait", cache.digest(_FIT_SOURCES, key), lambda: _corrected_series(scenario)
+        )
+        _CORRECTIONS[key] = fit["coefficients"], float(fit["travel"])
     coefficients, travel = _CORRECTIONS[key]
     return coefficients.copy(), travel
 
 
 def _corrected_series(scenario):
-    """What :func:`stance_correction` returns, computed (a batch's rollouts share it: the
-    fits cost more than a short rollout's stepping)."""
+    """What :func:`stance_correction` returns, computed, as {"coefficients", "travel"}
+    (kept in memory and on disk: the fit costs seconds, more than a short rollout)."""
     settings = scenario.reference
     hip, knee, ankle, travel = _correction(scenario)
     normative = gait.coefficients(settings.pelvic_tilt)
@@ -307,7 +320,7 @@ def _corrected_series(scenario):
     for joint, correction in ((gait.HIP, hip), (gait.KNEE, knee), (gait.ANKLE, ankle - hip)):
         cosines, sines = gait.fit(np.append(correction, correction[0]), HARMONICS)
         coefficients[joint] += np.array([cosines, sines]) / scale
-    return coefficients, travel
+    return {"coefficients": coefficients, "travel": travel}
 
 
 def belt_speed(scenario):
