@@ -76,3 +76,36 @@ def test_treadmill_run_shows_both_legs_and_the_moving_belt(tmp_path):
     assert abs(frames[2][belt_rows] - frames[3][belt_rows]).mean() > 0.5  # the stripes moved
     single = imageio.imread(tmp_path / "walk" / "plot.png")
     assert single.shape[0] > 1100  # five panels: hips, errors, pressures, currents, GRFs
+
+
+@pytest.mark.parametrize("name", ["hip-gait", "treadmill-walk"])
+def test_every_camera_keeps_the_whole_figure_in_frame_through_a_stride(name):
+    """The centre and the top of every geom of the leg (and of the walker's torso) project
+    inside a 4:3 frame, 5 % in from its edges, at each 0.1 s of a stride: the pinhole
+    camera's closed form."""
+    import mujoco
+    import numpy as np
+
+    from exo.sim import scenario, simulation
+
+    loop = simulation.ClosedLoop(scenario.load(name, ["duration=1.3"]))
+    m, d = loop.model, loop.data
+    figure = [g for g in range(m.ngeom) if m.body_rootid[m.geom_bodyid[g]] != 0]
+    worst = {}
+    while loop.step < loop.steps:
+        loop.advance(1000)
+        mujoco.mj_forward(m, d)
+        for camera in range(m.ncam):
+            half_height = np.tan(np.radians(m.cam_fovy[camera]) / 2)
+            tops = d.geom_xpos[figure] + np.outer(m.geom_rbound[figure], [0.0, 0.0, 1.0])
+            points = np.concatenate([d.geom_xpos[figure], tops])
+            frame = d.cam_xmat[camera].reshape(3, 3).T @ (points - d.cam_xpos[camera]).T
+            depth = -frame[2]
+            extent = np.maximum(
+                np.abs(frame[0]) / (half_height * 4 / 3), np.abs(frame[1]) / half_height
+            )
+            worst[m.camera(camera).name] = max(
+                worst.get(m.camera(camera).name, 0), np.max(extent / depth)
+            )
+    assert sorted(worst) == ["front_quarter", "side"]
+    assert max(worst.values()) < 0.95, worst

@@ -47,6 +47,7 @@
       <site name="right_hip" pos="0 0 0" size=".01"/>
     </body>
     <camera name="side" pos="0.1 -2.9 0.6" xyaxes="1 0 0 0 0 1" fovy="30"/>
-    <camera name="front_quarter" pos="1.6 -1.8 1.0" xyaxes="0.75 0.66 0 -0.2 0.22 0.95" fovy="40"/>
+    <!-- aimed at (0.05, 0.05, 0.55): the pelvis, the hip and the foot in frame -->
+    <camera name="front_quarter" pos="1.6 -1.8 1.15" xyaxes="0.767 0.642 0 -0.155 0.185 0.97" fovy="40"/>
   </worldbody>
 </mujoco>

@@ -32,7 +32,8 @@
     <body name="stripe_3" mocap="true" pos="0.35 0 0.001"><geom class="stripe"/></body>
     <body name="stripe_4" mocap="true" pos="0.7 0 0.001"><geom class="stripe"/></body>
     <camera name="side" pos="0.1 -3.3 0.75" xyaxes="1 0 0 0 0 1" fovy="35"/>
-    <camera name="front_quarter" pos="2.0 -2.2 1.2" xyaxes="0.74 0.67 0 -0.22 0.24 0.95" fovy="40"/>
+    <!-- aimed at (0, 0, 0.75): the torso, the pelvis, both legs and the belt in frame -->
+    <camera name="front_quarter" pos="2.4 -2.6 1.5" xyaxes="0.735 0.678 0 -0.141 0.152 0.978" fovy="40"/>
   </worldbody>
 
   <default>
