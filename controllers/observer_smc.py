@@ -79,9 +79,8 @@ def step(gains, state, t, measured, reference, pose):
     observer advanced with its current, and the learning given the late angle."""
     estimate = state.estimate
     inertia, load_torque, load_rate = joint_load(gains.load, estimate[0], estimate[1], pose)
-    resisting, resisting_rate = resisting_torque(
-        gains.servo, estimate[1], estimate[2], inertia, load_torque, load_rate
-    )
+    resisting = resisting_torque(gains.servo, estimate[1], load_torque)
+    resisting_rate = load_rate
     v, v1, v2, v3 = learning.correction(gains.learning, state.learning, t)
     theta_hat = estimate[0]
     if gains.servo.chambers.two_chamber:

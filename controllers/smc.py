@@ -161,15 +161,11 @@ def chamber_sliding_mode_current(angle, velocity, chamber_1, chamber_2, ref, ref
 
 
 @kernel
-def resisting_torque(model, velocity, pressure, inertia, load_torque, load_torque_rate):
-    """The load torque (N m) and its rate (N m/s) with the believed seal friction added, at
-    the velocity (rad/s) and load pressure (Pa) the SMC acts on."""
-    if model.coulomb_torque <= 0.0:
-        return load_torque, load_torque_rate
-    drive = model.displacement * pressure - model.damping * velocity
-    acceleration = (drive - load_torque) / inertia
-    friction, friction_rate = seal_friction(model, velocity, acceleration)
-    return load_torque + friction, load_torque_rate + friction_rate
+def resisting_torque(model, velocity, load_torque):
+    """The load torque (N m) with the believed seal friction added at the velocity (rad/s)
+    the SMC acts on; the friction's rate is left to the switching term
+    (:func:`exo.core.servo_model.seal_friction`), so the load's rate stands for both."""
+    return load_torque + seal_friction(model, velocity)
 
 
 def sliding_mode_gains(settings, servo):
@@ -203,9 +199,7 @@ def smc_step(gains, state, t, measured, reference, pose):
     """The SMC fed the late measurements as if they were the state."""
     angle, velocity, pressure = measured[0], measured[1], measured[2]
     inertia, load_torque, load_rate = joint_load(gains.load, angle, velocity, pose)
-    resisting, resisting_rate = resisting_torque(
-        gains.servo, velocity, pressure, inertia, load_torque, load_rate
-    )
+    resisting, resisting_rate = resisting_torque(gains.servo, velocity, load_torque), load_rate
     if gains.servo.chambers.two_chamber:
         current = chamber_sliding_mode_current(
             angle, velocity, measured[3], measured[4], reference[0], reference[1],

@@ -56,6 +56,61 @@ def test_the_rigs_hydraulics_and_delay_are_recovered(rig, tmp_path, capsys):
     assert (out / "identification.png").stat().st_size > 0
 
 
+@pytest.fixture(scope="module")
+def two_chamber_rig(tmp_path_factory):
+    return rig_log.two_chamber_rig_log(tmp_path_factory.mktemp("rig") / "log.csv")
+
+
+def test_a_two_chamber_rigs_hydraulics_seal_friction_and_delay_are_recovered(
+    two_chamber_rig, tmp_path, capsys
+):
+    """From both chambers' transducers of the two-chamber ODE with Coulomb seal friction
+    (scripts/rig_log.py): bulk modulus and valve gain within 5 %, the friction within 10 %
+    from a frictionless scenario, the delay within 2 ms, each chamber's residual within
+    twice its noise; identified.toml makes the controller believe the two-chamber servo
+    and the identified values, and its closed loop runs."""
+    out = tmp_path / "id"
+    code = run("paper-bench", "--set", "plant.hydraulics.servo_model=two-chamber",
+               "--data", two_chamber_rig, "--out", out, "--param", "sensor.delay=0:0.1",
+               "--param", "plant.hydraulics.bulk_modulus", "--param", "plant.hydraulics.valve_gain",
+               "--param", "plant.hydraulics.coulomb_friction=0:300")  # fmt: skip
+    assert code == 0, capsys.readouterr().err
+    result = json.loads((out / "identification.json").read_text())
+    found = {key.rsplit(".", 1)[1]: entry["value"] for key, entry in result["parameters"].items()}
+    truth = rig_log.TWO_CHAMBER_RIG
+    print({name: f"{found[name]:.6g} against {truth[name]:.6g}" for name in truth})
+    assert found["bulk_modulus"] == pytest.approx(truth["bulk_modulus"], rel=0.05)
+    assert found["valve_gain"] == pytest.approx(truth["valve_gain"], rel=0.05)
+    assert found["coulomb_friction"] == pytest.approx(truth["coulomb_friction"], rel=0.1)
+    assert found["delay"] == pytest.approx(truth["delay"], abs=2e-3)
+    for name in identify.CHAMBERS:
+        assert result["residual_rms"][name] < 2 * NOISE[1]
+    identified = scenario.load(str(out / "identified.toml"))
+    believed = identified.controller.nominal.hydraulics
+    assert believed.servo_model == "two-chamber"
+    assert believed.coulomb_friction == identified.plant.hydraulics.coulomb_friction
+    assert believed.bulk_modulus == found["bulk_modulus"]
+    assert cli.main(["run", str(out / "identified.toml"), "--set", "duration=0.5",
+                     "--out", str(tmp_path / "run")]) == 0  # fmt: skip
+
+
+def test_a_chamber_log_needs_a_two_chamber_plant_and_both_chambers(
+    two_chamber_rig, tmp_path, capsys
+):
+    out = tmp_path / "id"
+    assert run("paper-bench", "--data", two_chamber_rig, "--out", out, "--param",
+               "sensor.delay") == 2  # fmt: skip
+    error = capsys.readouterr().err.strip()
+    assert error.count("\n") == 0 and "plant has no chambers" in error, error
+    one = "\n".join(
+        ",".join(row.split(",")[:5]) for row in two_chamber_rig.read_text().splitlines()
+    )
+    assert run("paper-bench", "--set", "plant.hydraulics.servo_model=two-chamber", "--data",
+               _bad(tmp_path, one), "--out", out, "--param", "sensor.delay") == 2  # fmt: skip
+    assert "pressure_measured_1 without pressure_measured_2" in capsys.readouterr().err
+    assert not out.exists()
+
+
 def test_keys_the_log_cannot_separate_get_no_value(rig, tmp_path, capsys):
     """The flow gain is Cd*w*Kv/sqrt(rho): the discharge coefficient and the valve gain
     trade off exactly, so neither is identified and identified.toml keeps the scenario's."""

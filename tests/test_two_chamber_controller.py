@@ -189,11 +189,22 @@ def test_the_believed_seal_friction_is_a_smooth_sign():
     servo = HydraulicParameters(coulomb_friction=100.0).servo_coefficients()
     torque = 100.0 * HYDRAULICS.radius
     assert servo.coulomb_torque == pytest.approx(torque)
-    friction, rate = seal_friction(servo, FRICTION_VELOCITY, 3.0)
-    assert friction == pytest.approx(torque * math.tanh(1.0))
-    assert rate == pytest.approx(torque * 3.0 / (FRICTION_VELOCITY * math.cosh(1.0) ** 2))
-    assert seal_friction(servo, -1.0, 0.0)[0] == pytest.approx(-torque, rel=1e-12)
-    assert seal_friction(HYDRAULICS.servo_coefficients(), 1.0, 1.0) == (0.0, 0.0)
+    assert seal_friction(servo, FRICTION_VELOCITY) == pytest.approx(torque * math.tanh(1.0))
+    assert seal_friction(servo, -1.0) == pytest.approx(-torque, rel=1e-12)
+    assert seal_friction(HYDRAULICS.servo_coefficients(), 1.0) == 0.0
+
+
+@pytest.mark.parametrize("servo_model", ["load-pressure", "two-chamber"])
+def test_believing_the_seal_friction_helps_the_light_bench_rotor(servo_model):
+    """On the paper's bench (J = 0.06 kg m^2) at 60 N, the believed friction halves the
+    error of the controller that does not know it, at most 0.2 deg RMS (fed forward, the
+    smooth sign's rate spike at each reversal made it 4.3 deg)."""
+    settings = [f"plant.hydraulics.servo_model={servo_model}", "duration=2",
+                "plant.hydraulics.coulomb_friction=60"]  # fmt: skip
+    believed = rms(settings, "paper-bench")
+    unknown = rms([*settings, "controller.nominal.hydraulics.coulomb_friction=0"], "paper-bench")
+    print(f"{servo_model}: believed {believed:.3f} deg, unknown {unknown:.3f} deg")
+    assert believed <= min(0.2, 0.5 * unknown)
 
 
 def rms(assignments, name="hip-gait"):

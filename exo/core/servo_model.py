@@ -93,12 +93,12 @@ def orifice_step(explicit, opening, supply_pressure, sign):
 
 
 @kernel
-def seal_friction(model, velocity, acceleration):
+def seal_friction(model, velocity):
     """The believed seal friction torque F_c*R*tanh(omega/omega_s) (N m, opposing
-    positive motion) and its rate (N m/s) at the velocity (rad/s) and acceleration
-    (rad/s^2) of the estimate: a smooth sign, FRICTION_VELOCITY wide."""
+    positive motion) at the estimate's velocity (rad/s): a smooth sign, FRICTION_VELOCITY
+    wide. Its rate is not modelled: at each reversal the smooth sign's derivative peaks at
+    F_c*R/omega_s times the acceleration where the seals' real force jumps, and fed
+    forward that spike throws a light rotor off its reference (docs/physics.md section 12)."""
     if model.coulomb_torque <= 0.0:
-        return 0.0, 0.0
-    smooth = math.tanh(velocity / FRICTION_VELOCITY)
-    slope = model.coulomb_torque * (1.0 - smooth * smooth) / FRICTION_VELOCITY
-    return model.coulomb_torque * smooth, slope * acceleration
+        return 0.0
+    return model.coulomb_torque * math.tanh(velocity / FRICTION_VELOCITY)

@@ -373,6 +373,8 @@ def _identify_report(summary, args, out):
             lines.append(f"  {key}: not identifiable from this log")
     rms = ", ".join(f"{name} {value:.3g}" for name, value in summary["residual_rms"].items())
     lines.append(f"  residual RMS: {rms}")
+    if summary["beliefs"]:
+        lines.append("  the controller believes them: " + ", ".join(summary["beliefs"]))
     lines.append(f"  wrote {out}/: identification.json, identified.toml (exo run and exo tune "
                  "accept it), identification.png")  # fmt: skip
     return "\n".join(lines)

@@ -2,12 +2,13 @@
 
 The log is the trace's own format (a run folder's trace.csv is one): a CSV with a header
 row, ``#`` lines as comments, columns ``t`` (s), ``valve_current`` (V, held until the next
-sample), ``theta_measured`` (rad) and, when logged, ``pressure_measured`` (Pa). The
+sample), ``theta_measured`` (rad) and, when logged, ``pressure_measured`` (Pa) and a
+two-chamber rig's two transducers ``pressure_measured_1`` and ``_2`` (Pa). The
 logged current is replayed open loop, from rest, through the scenario's plant (its MuJoCo
 model, the hydraulic actuator's native callback, batched threaded rollouts with
 ``mujoco.rollout``; on the leg the wearer's knee and ankle follow the scenario's reference
 as in the closed loop, and the run starts at rest where ``exo run`` starts), and the named
-keys are fitted to the logged measurements by
+keys are fitted to every logged measurement by
 ``scipy.optimize.least_squares``: every plant key through the scenario itself (so any
 ``plant.hydraulics.*`` key, ``plant.inertia`` or ``plant.leg_mass_scale`` recompiles the
 plant as ``exo run`` does), the delay by shifting the simulated measurements on the
@@ -18,7 +19,9 @@ chirp is periodic in the delay), then fitted with the rest.
 The 95 % intervals come from the Jacobian at the fit, each signal weighted by its own
 residual variance: cov = (sum_c J_c^T J_c / s_c^2)^-1. A direction the log does not
 excite (a singular value below SINGULAR of the largest) makes its keys unidentifiable:
-no interval, a warning, and the scenario's own value kept in identified.toml.
+no interval, a warning, and the scenario's own value kept in identified.toml, which also
+sets the controller's beliefs to what was identified (and, from a log of both chambers, its
+servo model to the two-chamber one), so that the controller knows the rig it drives.
 
 Before the replay the log is checked against the scenario (``check_log``): a time in
 milliseconds is converted and one starting later than 0 shifted, each with a notice; an
@@ -48,6 +51,7 @@ from exo.tools import files, params
 
 REQUIRED = ("t", "valve_current", "theta_measured")
 PRESSURE = "pressure_measured"
+CHAMBERS = ("pressure_measured_1", "pressure_measured_2")  # Pa, a two-chamber rig's transducers
 VELOCITY = "omega"  # the joint's velocity, rad/s, where the log has it (a trace's column)
 DEGREES = 180.0 / math.pi
 MILLISECONDS = (300.0, 3000.0)  # the log's sample spacing over the scenario's: t in ms
@@ -80,6 +84,16 @@ class Log(NamedTuple):
     theta: np.ndarray  # rad, the late measured angle
     pressure: np.ndarray | None  # Pa, the late measured load pressure (None: not logged)
     velocity: np.ndarray | None = None  # rad/s, the joint's velocity where logged (units check)
+    chambers: tuple | None = None  # Pa, the late chamber pressures (P1, P2) where logged
+
+    def signals(self):
+        """{column: logged values} of the measurements the fit compares."""
+        found = {"theta_measured": self.theta}
+        if self.pressure is not None:
+            found[PRESSURE] = self.pressure
+        if self.chambers is not None:
+            found |= dict(zip(CHAMBERS, self.chambers, strict=True))
+        return found
 
 
 def read_log(path):
@@ -105,8 +119,14 @@ def read_log(path):
     missing = [name for name in REQUIRED if name not in header]
     if missing:
         raise LogError(f"--data '{path}' lacks the column(s) {', '.join(missing)} "
-                       f"(needs {', '.join(REQUIRED)}, optionally {PRESSURE})")  # fmt: skip
-    wanted = [*REQUIRED, *(name for name in (PRESSURE, VELOCITY) if name in header)]
+                       f"(needs {', '.join(REQUIRED)}, optionally {PRESSURE} and "
+                       f"{' and '.join(CHAMBERS)})")  # fmt: skip
+    chambers = [name for name in CHAMBERS if name in header]
+    if len(chambers) == 1:
+        raise LogError(f"--data '{path}' has {chambers[0]} without "
+                       f"{next(n for n in CHAMBERS if n != chambers[0])}: log both chambers "
+                       "or neither")  # fmt: skip
+    wanted = [*REQUIRED, *(name for name in (PRESSURE, VELOCITY, *CHAMBERS) if name in header)]
     columns = {name: [] for name in wanted}
     for number, row in numbered[1:]:
         for name in wanted:
@@ -132,6 +152,7 @@ def read_log(path):
         theta=np.array(columns["theta_measured"]),
         pressure=np.array(columns[PRESSURE]) if PRESSURE in columns else None,
         velocity=np.array(columns[VELOCITY]) if VELOCITY in columns else None,
+        chambers=tuple(np.array(columns[name]) for name in CHAMBERS) if chambers else None,
     )
 
 
@@ -145,6 +166,10 @@ def check_log(log, base, source):
     refused as degrees) and its start (one not at rest is replayed from rest all the
     same, with a warning that says so)."""
     notices, warnings = [], []
+    if log.chambers is not None and base.plant.hydraulics.servo_model != "two-chamber":
+        raise LogError(f"--data '{source}' logs {' and '.join(CHAMBERS)}, but the scenario's "
+                       f"plant has no chambers (plant.hydraulics.servo_model = "
+                       f"{base.plant.hydraulics.servo_model}); set it to two-chamber")  # fmt: skip
     spacing = float(np.median(np.diff(log.t)))
     if MILLISECONDS[0] <= spacing * base.log_rate <= MILLISECONDS[1]:
         notices.append(
@@ -245,7 +270,9 @@ def parse_parameters(texts, base):
         value = scenario_value(tree, key)
         if log:
             raise LogError(f"--param {key}: exo identify fits on a linear scale; drop ':log'")
-        start = value if low <= value <= high else 0.5 * (low + high)
+        # from the scenario's value, unless it is on a bound (a frictionless plant's 0) or
+        # outside: then from the middle, where each key's finite differences see it
+        start = value if low < value < high else 0.5 * (low + high)
         scale = max(abs(start), 1e-3 * (high - low)) if key != DELAY else high - low
         found.append(Parameter(key, low, high, start, scale))
     return found
@@ -271,6 +298,12 @@ class Replay:
         held = np.searchsorted(log.t, self.grid, side="right") - 1
         self.current = np.where(held >= 0, log.valve_current[np.maximum(held, 0)], 0.0)
         self.layout = cfg.layout
+        self.act_start = mujoco.mj_stateSize(  # the activations' place in a rollout's state
+            model,
+            mujoco.mjtState.mjSTATE_TIME
+            | mujoco.mjtState.mjSTATE_QPOS
+            | mujoco.mjtState.mjSTATE_QVEL,
+        )
         self.controls = self._wearer_controls(cfg.reference, model.nu)
         self.cache = {}  # the last CACHE rollouts, by their plant keys' values
 
@@ -293,7 +326,9 @@ class Replay:
         return controls
 
     def simulate(self, points):
-        """(angle rad, load pressure Pa) on the physics grid for each parameter point."""
+        """{column: its signal on the physics grid} for each parameter point: the angle
+        (rad) and the load pressure (Pa) as the loop reads them and, on a two-chamber plant,
+        the chamber pressures P1 and P2 (Pa) from the actuator's states."""
         models, states, controls = [], [], []
         for values in points:
             the_scenario = self.scenario(values)
@@ -315,7 +350,8 @@ class Replay:
         threads = min(len(models), 2)
         datas = [mujoco.MjData(models[0]) for _ in range(threads)]
         states, controls = np.array(states), np.array(controls)
-        parts = []
+        first_states = states
+        parts, paths = [], []
         with hydraulic_callback(callback):  # sensor row k: the readings at k*dt
             for first in range(0, self.steps, CHUNK):  # Python sees Ctrl-C between chunks
                 nstep = min(CHUNK, self.steps - first)
@@ -324,10 +360,24 @@ class Replay:
                 )
                 states = ends[:, -1]  # whole physics state: the chunks run as one rollout
                 parts.append(part)
+                paths.append(ends[:, :, self.act_start : self.act_start + model.na])
         sensordata = np.concatenate(parts, axis=1)
-        angle = sensordata[:, :, self.layout.index[loop.ANGLE_SENSOR, 0]]
-        torque = sensordata[:, :, self.layout.index[loop.TORQUE_SENSOR, 0]]  # as the loop measures
-        return angle, torque / self.layout.value[loop.DISPLACEMENT, 0]
+        index = self.layout.index
+        angle = sensordata[:, :, index[loop.ANGLE_SENSOR, 0]]
+        torque = sensordata[:, :, index[loop.TORQUE_SENSOR, 0]]  # as the loop measures it
+        signals = {
+            "theta_measured": angle,
+            PRESSURE: torque / self.layout.value[loop.DISPLACEMENT, 0],
+        }
+        if self.layout.chambers:  # row k: the activations at k*dt, the step's start
+            first = first_states[:, None, self.act_start : self.act_start + model.na]
+            act = np.concatenate([first, *paths], axis=1)[:, : self.steps]
+            chamber_2 = act[:, :, index[loop.CHAMBER_ACT, 0]]
+            load = act[:, :, index[loop.PRESSURE_ACT, 0]]
+            signals |= dict(
+                zip(CHAMBERS, (load + self.layout.chamber_eta * chamber_2, chamber_2), strict=True)
+            )
+        return [{name: values[i] for name, values in signals.items()} for i in range(len(points))]
 
     def run(self, points):
         """``simulate``, each point's rollout kept for the next asks (the fit asks again for
@@ -335,23 +385,22 @@ class Replay:
         keys = [tuple(sorted((k, v) for k, v in point.items() if k != DELAY)) for point in points]
         todo = [point for point, key in zip(points, keys, strict=True) if key not in self.cache]
         if todo:
-            angles, pressures = self.simulate(todo)
-            for point, angle, pressure in zip(todo, angles, pressures, strict=True):
+            for point, signals in zip(todo, self.simulate(todo), strict=True):
                 key = tuple(sorted((k, v) for k, v in point.items() if k != DELAY))
-                self.cache[key] = (angle, pressure)
+                self.cache[key] = signals
         if len(self.cache) > CACHE:
             for key in list(self.cache)[: len(self.cache) - CACHE]:
                 del self.cache[key]
         return [self.cache[key] for key in keys]
 
-    def measured(self, angle, pressure, delay):
-        """The simulated late measurements at the log's times: each signal ``delay`` s late,
-        linearly interpolated on the physics grid, at rest before t = 0."""
+    def measured(self, signals, delay):
+        """{column: the simulated late measurement at the log's times}: each signal
+        ``delay`` s late, linearly interpolated on the physics grid, at rest before t = 0."""
         late = self.log.t - delay
-        return (
-            np.interp(late, self.grid, angle, left=angle[0]),
-            np.interp(late, self.grid, pressure, left=pressure[0]),
-        )
+        return {
+            name: np.interp(late, self.grid, values, left=values[0])
+            for name, values in signals.items()
+        }
 
 
 class Problem:
@@ -365,10 +414,11 @@ class Problem:
         self.scenario_delay = delay  # s, used where the delay is not fitted
         self.delay_index = next((i for i, p in enumerate(parameters) if p.key == DELAY), None)
         self.plant_indices = [i for i, p in enumerate(parameters) if p.key != DELAY]
-        self.theta_scale = max(float(np.std(self.log.theta)), 1e-9)
-        self.pressure_scale = (
-            max(float(np.std(self.log.pressure)), 1.0) if self.log.pressure is not None else None
-        )
+        self.logged = self.log.signals()
+        self.scales = {  # each signal's spread in the log: the residual's unit
+            name: max(float(np.std(values)), 1e-9 if name == "theta_measured" else 1.0)
+            for name, values in self.logged.items()
+        }
         self.lower = np.array([(p.low - p.start) / p.scale for p in parameters])
         self.upper = np.array([(p.high - p.start) / p.scale for p in parameters])
 
@@ -384,22 +434,21 @@ class Problem:
         return p.start + p.scale * x[self.delay_index]
 
     def channels(self):
-        """The slices of the residual that are the angle's and (when logged) the pressure's."""
+        """The slices of the residual that are each logged signal's (the angle's first)."""
         n = self.log.t.size
-        return [slice(0, n)] + ([slice(n, 2 * n)] if self.log.pressure is not None else [])
+        return [slice(i * n, (i + 1) * n) for i in range(len(self.logged))]
 
-    def misfit(self, angle, pressure, delay):
-        """The weighted residual of simulated (angle, pressure) seen ``delay`` s late."""
-        theta, p = self.replay.measured(angle, pressure, delay)
-        parts = [(theta - self.log.theta) / self.theta_scale]
-        if self.log.pressure is not None:
-            parts.append((p - self.log.pressure) / self.pressure_scale)
-        return np.concatenate(parts)
+    def misfit(self, signals, delay):
+        """The weighted residual of the simulated ``signals`` seen ``delay`` s late."""
+        seen = self.replay.measured(signals, delay)
+        return np.concatenate([
+            (seen[name] - logged) / self.scales[name] for name, logged in self.logged.items()
+        ])  # fmt: skip
 
     def residual(self, x):
         """The weighted residual at ``x``."""
-        ((angle, pressure),) = self.replay.run([self.values(x)])
-        return self.misfit(angle, pressure, self.delay(x))
+        (signals,) = self.replay.run([self.values(x)])
+        return self.misfit(signals, self.delay(x))
 
     def jacobian(self, x):
         """d residual / dx by forward differences of 1e-4 (backward at an upper bound): the
@@ -411,15 +460,15 @@ class Problem:
             moved[i] += steps[i]
             points.append(self.values(moved))
         runs = self.replay.run(points)
-        base_residual = self.misfit(*runs[0], self.delay(x))
+        base_residual = self.misfit(runs[0], self.delay(x))
         columns = np.zeros((base_residual.size, len(self.parameters)))
         for column, i in enumerate(self.plant_indices, start=1):
-            columns[:, i] = (self.misfit(*runs[column], self.delay(x)) - base_residual) / steps[i]
+            columns[:, i] = (self.misfit(runs[column], self.delay(x)) - base_residual) / steps[i]
         if self.delay_index is not None:
             i = self.delay_index
             moved = x.copy()
             moved[i] += steps[i]
-            columns[:, i] = (self.misfit(*runs[0], self.delay(moved)) - base_residual) / steps[i]
+            columns[:, i] = (self.misfit(runs[0], self.delay(moved)) - base_residual) / steps[i]
         return columns
 
     def start(self):
@@ -428,10 +477,10 @@ class Problem:
         x0 = np.zeros(len(self.parameters))
         if self.delay_index is not None:
             p = self.parameters[self.delay_index]
-            ((angle, pressure),) = self.replay.run([self.values(x0)])
+            (signals,) = self.replay.run([self.values(x0)])
             step = min(self.replay.timestep, float(np.min(np.diff(self.log.t)))) / 2
             grid = np.arange(p.low, p.high + step / 2, step)
-            costs = [np.sum(self.misfit(angle, pressure, d) ** 2) for d in grid]
+            costs = [np.sum(self.misfit(signals, d) ** 2) for d in grid]
             x0[self.delay_index] = (grid[int(np.argmin(costs))] - p.start) / p.scale
         return np.clip(x0, self.lower, self.upper)
 
@@ -440,7 +489,8 @@ def check_scale(problem):
     """Refuse a logged angle whose spread is about DEGREES times what the scenario's plant
     replays from the same current: it is in degrees (the plant's keys, within a few times
     their scenario's values, cannot make up that factor)."""
-    ((angle, _),) = problem.replay.run([problem.values(np.zeros(len(problem.parameters)))])
+    (signals,) = problem.replay.run([problem.values(np.zeros(len(problem.parameters)))])
+    angle = signals["theta_measured"]
     ratio = float(np.ptp(problem.log.theta)) / max(float(np.ptp(angle)), 1e-300)
     if DEGREES / SCALE_SPAN < ratio < DEGREES * SCALE_SPAN:
         raise LogError(
@@ -516,8 +566,8 @@ def identify(raw, log, texts):
     solution = fit(problem)
     x = solution.x
     values = problem.values(x)
-    ((angle, pressure),) = problem.replay.run([values])
-    fitted = problem.replay.measured(angle, pressure, problem.delay(x))
+    (signals,) = problem.replay.run([values])
+    fitted = problem.replay.measured(signals, problem.delay(x))
     spread, unseen = covariance(problem.jacobian(x), problem.residual(x), problem.channels())
     result, identified, warnings = intervals(problem.parameters, values, spread, unseen)
     summary = {
@@ -531,17 +581,36 @@ def identify(raw, log, texts):
             "jacobians": int(solution.njev or 0),
         },
     }
-    new_raw = scenario.apply_assignments(raw, [f"{k}={float(v)!r}" for k, v in identified.items()])
+    assignments = [f"{k}={float(v)!r}" for k, v in identified.items()]
+    summary["beliefs"] = beliefs(identified, log)
+    new_raw = scenario.apply_assignments(raw, [*assignments, *summary["beliefs"]])
     return summary, new_raw, fitted, warnings
+
+
+def beliefs(identified, log):
+    """The controller's beliefs in what was identified, as assignments: each identified
+    plant key the controller models, and, from a log of both chambers, the two-chamber
+    servo model (the controller then reads the two transducers)."""
+    reads = scenario.SERVO_MODEL_READS
+    found = []
+    if log.chambers is not None:
+        found.append("controller.nominal.hydraulics.servo_model=two-chamber")
+        reads += scenario.TWO_CHAMBER_KEYS
+    for key, value in identified.items():
+        name = key.removeprefix("plant.")
+        if name in ("inertia", "leg_mass_scale") or (
+            key.startswith("plant.hydraulics.") and name.split(".", 1)[1] in reads
+        ):
+            found.append(f"controller.nominal.{name}={float(value)!r}")
+    return found
 
 
 def residual_rms(log, fitted):
     """{signal: RMS of logged minus simulated at the fit}, in the signal's units."""
-    theta_fit, pressure_fit = fitted
-    rms = {"theta_measured": float(np.sqrt(np.mean((theta_fit - log.theta) ** 2)))}
-    if log.pressure is not None:
-        rms[PRESSURE] = float(np.sqrt(np.mean((pressure_fit - log.pressure) ** 2)))
-    return rms
+    return {
+        name: float(np.sqrt(np.mean((fitted[name] - logged) ** 2)))
+        for name, logged in log.signals().items()
+    }
 
 
 def write(out, the_raw, summary, log, fitted, source):

@@ -172,22 +172,31 @@ def plot_comparison(groups, path):
 
 
 def plot_identification(log, fitted, path, source):
-    """The logged late angle (and pressure) against the identified plant's, and the error."""
-    theta, pressure = fitted
-    rows = 3 if log.pressure is not None else 2
+    """The logged late angle (and pressures) against the identified plant's, and the
+    angle's error; ``fitted``: {column: the identified plant's late measurement}."""
+    from exo.tools.identify import CHAMBERS, PRESSURE
+
+    pressures = [name for name in (PRESSURE, *CHAMBERS) if name in fitted and name in log.signals()]
+    rows = 2 + len(pressures)
     figure, axes = plt.subplots(rows, 1, figsize=(8, 2.3 * rows + 0.6), sharex=True)
     degrees = 180.0 / math.pi
+    logged = log.signals()
     axes[0].plot(log.t, log.theta * degrees, "C7", lw=0.8, label="logged")
-    axes[0].plot(log.t, theta * degrees, "C0--", lw=1, label="identified plant")
+    axes[0].plot(log.t, fitted["theta_measured"] * degrees, "C0--", lw=1, label="identified plant")
     axes[0].set_ylabel("late angle (deg)")
     axes[0].legend(fontsize=8, loc="upper right")
     _title(axes[0], f"{source}: logged against the identified plant, replaying the logged current")
-    if log.pressure is not None:
-        axes[1].plot(log.t, log.pressure / 1e6, "C7", lw=0.8, label="logged")
-        axes[1].plot(log.t, pressure / 1e6, "C3--", lw=1, label="identified plant")
-        axes[1].set_ylabel("late P_L (MPa)")
-        axes[1].legend(fontsize=8, loc="upper right")
-    axes[-1].plot(log.t, (theta - log.theta) * degrees, "C0", lw=0.8)
+    labels = {
+        PRESSURE: "late P_L (MPa)",
+        CHAMBERS[0]: "late P1 (MPa)",
+        CHAMBERS[1]: "late P2 (MPa)",
+    }
+    for axis, name in zip(axes[1:], pressures, strict=False):
+        axis.plot(log.t, logged[name] / 1e6, "C7", lw=0.8, label="logged")
+        axis.plot(log.t, fitted[name] / 1e6, "C3--", lw=1, label="identified plant")
+        axis.set_ylabel(labels[name])
+        axis.legend(fontsize=8, loc="upper right")
+    axes[-1].plot(log.t, (fitted["theta_measured"] - log.theta) * degrees, "C0", lw=0.8)
     axes[-1].set_ylabel("angle residual (deg)")
     axes[-1].set_xlabel("t (s)")
     for axis in axes:
