@@ -55,6 +55,7 @@ def servo_ode(hydraulics, inertia):
     return rates
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("spool_time_constant", [0.0, 0.004])
 def test_open_loop_sine_matches_the_servo_ode(spool_time_constant):
     the_scenario = open_loop(f"plant.hydraulics.spool_time_constant={spool_time_constant}")
@@ -97,6 +98,7 @@ def test_linearised_bench_has_its_hydraulic_mode_at_86_hz():
     assert -mode.real / abs(mode) == pytest.approx(0.11, abs=0.01)
 
 
+@pytest.mark.slow
 def test_load_pressure_stays_within_its_physical_bounds():
     # full valve opening against a rotor held still by a huge inertia drives P_L to supply
     the_scenario = open_loop(
@@ -115,6 +117,7 @@ def test_load_pressure_stays_within_its_physical_bounds():
     assert np.isfinite(pressure).all()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("delay", [0.0, 0.25, 0.5])
 def test_native_sensor_delay_returns_the_angle_delay_seconds_late(delay):
     the_scenario = open_loop(f"sensor.delay={delay}")
@@ -127,6 +130,7 @@ def test_native_sensor_delay_returns_the_angle_delay_seconds_late(delay):
     np.testing.assert_allclose(measured[:lag_rows], 0.0, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_two_models_in_one_process_do_not_interfere():
     strong = open_loop()
     weak = open_loop("plant.hydraulics.supply_pressure=2.5e6")

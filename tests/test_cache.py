@@ -2,6 +2,7 @@
 when their sources change, never half-written."""
 
 import numpy as np
+import pytest
 
 from exo.core import cache
 from exo.sim import scenario
@@ -39,6 +40,7 @@ def test_the_key_follows_the_sources_and_the_inputs(tmp_path):
     assert cache.digest([tmp_path], 1.8) != before
 
 
+@pytest.mark.slow
 def test_the_treadmill_fit_read_from_disk_equals_the_fit_computed(tmp_path, monkeypatch):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     treadmill._CORRECTIONS.clear()  # the in-process copies: only the disk is to answer

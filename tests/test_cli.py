@@ -30,6 +30,7 @@ def exo(*args, cwd=None):
     )
 
 
+@pytest.mark.slow
 def test_run_writes_metrics_and_a_trace_at_one_kilohertz(tmp_path):
     out = tmp_path / "run"
     result = exo(
@@ -103,6 +104,7 @@ def test_show_prints_a_resolved_scenario_that_loads_again(tmp_path):
     assert resolved.controller.observer.gain[0] == pytest.approx(0.37 / 0.8)
 
 
+@pytest.mark.slow
 def test_existing_output_folder_is_not_overwritten_without_force(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
@@ -118,6 +120,7 @@ def test_existing_output_folder_is_not_overwritten_without_force(tmp_path):
     assert (out / "metrics.json").is_file()
 
 
+@pytest.mark.slow
 def test_sweep_with_an_unknown_key_exits_2_in_one_line(tmp_path):
     result = exo(
         "sweep", "paper-bench", "--grid", "sensor.dleay=0.1,0.2", "--out", str(tmp_path / "s")
@@ -127,6 +130,7 @@ def test_sweep_with_an_unknown_key_exits_2_in_one_line(tmp_path):
     assert not (tmp_path / "s").exists()
 
 
+@pytest.mark.slow
 def test_help_lists_options_with_units():
     for command in ([], ["run"], ["sweep"], ["render"], ["show"], ["scenarios"]):
         result = exo(*command, "--help")
@@ -137,6 +141,7 @@ def test_help_lists_options_with_units():
     assert "hip-gait" in listing and "paper-bench" in listing
 
 
+@pytest.mark.slow
 def test_a_diverging_run_stops_says_so_and_keeps_its_trace(tmp_path):
     out = tmp_path / "unstable"
     # the valve held fully open spins the free rotor past the divergence angle

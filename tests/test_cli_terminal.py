@@ -11,6 +11,7 @@ import sys
 import termios
 
 import imageio.v2 as imageio
+import pytest
 
 import exo as package
 
@@ -44,6 +45,7 @@ def on_a_terminal(*args, cwd):
     return process.wait(), said.decode(errors="replace")
 
 
+@pytest.mark.slow
 def test_a_run_on_a_terminal_says_how_far_it_is_and_a_pipe_gets_no_progress(tmp_path):
     code, said = on_a_terminal(
         "run", "hip-gait", "--set", "duration=0.6", "--out", "on_terminal", cwd=tmp_path
@@ -54,6 +56,7 @@ def test_a_run_on_a_terminal_says_how_far_it_is_and_a_pipe_gets_no_progress(tmp_
     assert piped.returncode == 0 and "simulat" not in piped.stderr
 
 
+@pytest.mark.slow
 def test_a_run_without_out_writes_a_new_folder_under_runs_and_names_every_file(tmp_path):
     result = exo("run", "hip-gait", "--set", "duration=0.3", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
@@ -68,6 +71,7 @@ def test_a_run_without_out_writes_a_new_folder_under_runs_and_names_every_file(t
     assert "nothing scored" in result.stdout and "metrics.start = 1.175 s" in result.stdout
 
 
+@pytest.mark.slow
 def test_render_follows_the_runs_size_and_frame_rate(tmp_path):
     run = tmp_path / "run"
     result = exo(
@@ -87,6 +91,7 @@ def test_render_follows_the_runs_size_and_frame_rate(tmp_path):
         reader.close()
 
 
+@pytest.mark.slow
 def test_rendering_without_a_display_falls_back_and_a_bad_backend_is_one_warning(tmp_path):
     run = tmp_path / "run"
     assert exo("run", "hip-gait", "--set", "duration=0.2", "--out", str(run)).returncode == 0

@@ -117,6 +117,7 @@ def run_observer(delay, gain_angle, duration=6.0, dt=1e-4, offset=0.1):
     return np.abs(np.array(errors))
 
 
+@pytest.mark.slow
 def test_observer_converges_with_the_default_gain_for_a_late_measurement():
     delay = 0.3
     error = run_observer(delay, observer.default_gain(delay))
@@ -124,6 +125,7 @@ def test_observer_converges_with_the_default_gain_for_a_late_measurement():
     assert error[-2000:].max() < 1e-3  # s + L1*exp(-s*D): decays like exp(-t/(e*D))
 
 
+@pytest.mark.slow
 def test_observer_is_unstable_beyond_the_delay_margin():
     delay = 0.3
     error = run_observer(delay, 2.0 / delay)  # L1*D = 2 > pi/2

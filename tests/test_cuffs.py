@@ -124,6 +124,7 @@ def test_the_cuff_force_is_the_strap_on_the_thigh_link_motion(seed):
     np.testing.assert_allclose(gauge(model, data), expected, rtol=1e-6, atol=1e-6)
 
 
+@pytest.mark.slow
 def test_an_offset_hip_axis_strains_the_cuff_as_its_geometry_says():
     """Both hinges turned together through a slow flexion, the cuff free on its straps:
     the thigh's point moves off the link's by (I - R^T) o in the link's frame, o the

@@ -88,6 +88,7 @@ def test_bad_values_exit_2_in_one_line_and_write_nothing(tmp_path, arguments, na
         (["tune", "paper-bench", "--trials", "2", "--resume"], "--resume"),
     ],
 )  # fmt: skip
+@pytest.mark.slow
 def test_bad_command_options_exit_2_in_one_line(tmp_path, command, named):
     out = tmp_path / "out"
     result = exo(*command, "--out", str(out))
@@ -96,6 +97,7 @@ def test_bad_command_options_exit_2_in_one_line(tmp_path, command, named):
     assert not out.exists() or not list(out.iterdir())
 
 
+@pytest.mark.slow
 def test_unusable_scenarios_and_outputs_exit_2_in_one_line(tmp_path):
     garbage = tmp_path / "latin1.toml"
     garbage.write_bytes(b"description = '\xe9'\n")
@@ -109,6 +111,7 @@ def test_unusable_scenarios_and_outputs_exit_2_in_one_line(tmp_path):
     assert blocker.read_text() == "not a folder"
 
 
+@pytest.mark.slow
 def test_a_sensor_delay_shorter_than_one_step_is_refused_naming_the_step(tmp_path):
     out = tmp_path / "run"
     result = exo("run", "hip-gait", "--set", "timestep=0.001", "--set", "sensor.delay=0.0005",
@@ -121,6 +124,7 @@ def test_a_sensor_delay_shorter_than_one_step_is_refused_naming_the_step(tmp_pat
     assert one_step.returncode == 0, one_step.stderr
 
 
+@pytest.mark.slow
 def test_an_empty_scenario_file_and_an_unnamed_output_are_refused_in_one_line(tmp_path):
     empty = tmp_path / "empty.toml"
     empty.write_text("# nothing set\n")
@@ -142,6 +146,7 @@ def test_an_empty_scenario_file_and_an_unnamed_output_are_refused_in_one_line(tm
     ("option", "named"),
     [(["--storage", "bogus://x"], "--storage 'bogus://x'"), (["--seed", "-1"], "--seed")],
 )
+@pytest.mark.slow
 def test_a_bad_storage_or_seed_exits_2_in_one_line(tmp_path, option, named):
     out = tmp_path / "out"
     result = exo("tune", "hip-gait", "--trials", "1", *SMALL_TUNE, *option, "--out", str(out))
@@ -150,6 +155,7 @@ def test_a_bad_storage_or_seed_exits_2_in_one_line(tmp_path, option, named):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_a_large_seed_tunes_and_repeats(tmp_path):
     """seed x 1000003 beyond 2**32 (numpy's seed range) from 4295 up."""
     first, second = tmp_path / "first", tmp_path / "second"
@@ -161,6 +167,7 @@ def test_a_large_seed_tunes_and_repeats(tmp_path):
     assert len(set(parameters(first / "trials.csv"))) == 2
 
 
+@pytest.mark.slow
 def test_a_saved_scenario_with_an_override_runs_as_the_builtin_does(tmp_path):
     first = tmp_path / "first"
     assert exo("run", "hip-gait", "--set", "duration=2.35", "--out", str(first)).returncode == 0
@@ -174,6 +181,7 @@ def test_a_saved_scenario_with_an_override_runs_as_the_builtin_does(tmp_path):
     ).read_text()
 
 
+@pytest.mark.slow
 def test_two_runs_into_one_folder_one_is_refused(tmp_path):
     out = tmp_path / "run"
     first = start("run", "hip-gait", "--set", "duration=1.5", "--backend", "python",
@@ -189,6 +197,7 @@ def test_two_runs_into_one_folder_one_is_refused(tmp_path):
     assert (again / "trace.csv").read_text() == (out / "trace.csv").read_text()
 
 
+@pytest.mark.slow
 def test_ctrl_c_while_simulating_leaves_nothing(tmp_path):
     out = tmp_path / "run"
     process = start("run", "hip-gait", "--set", "duration=60", "--backend", "python",
@@ -202,6 +211,7 @@ def test_ctrl_c_while_simulating_leaves_nothing(tmp_path):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_sigterm_while_rendering_keeps_the_finished_files_and_no_temporary_one(tmp_path):
     out = tmp_path / "run"
     process = start("run", "hip-gait", "--set", "duration=6", "--video", "--plot", "--out",
@@ -215,6 +225,7 @@ def test_sigterm_while_rendering_keeps_the_finished_files_and_no_temporary_one(t
     assert hidden(out) == []
 
 
+@pytest.mark.slow
 def test_the_next_run_cleans_what_a_killed_one_left_and_force_drops_stale_outputs(tmp_path):
     out = tmp_path / "run"
     process = start("run", "hip-gait", "--set", "duration=6", "--video", "--plot", "--out",
@@ -229,6 +240,7 @@ def test_the_next_run_cleans_what_a_killed_one_left_and_force_drops_stale_output
     assert listing(out) == RUN_FILES  # no plot.png of the earlier run beside the new trace
 
 
+@pytest.mark.slow
 def test_claiming_a_folder_removes_only_temporaries_the_project_left_and_only_once_accepted(
     tmp_path,
 ):
@@ -253,6 +265,7 @@ def test_claiming_a_folder_removes_only_temporaries_the_project_left_and_only_on
     assert (t / "n.txt").read_text() == "x\n"
 
 
+@pytest.mark.slow
 def test_a_full_disk_leaves_no_partial_file(tmp_path):
     if not ROOT or shutil.which("mount") is None:
         pytest.skip("mounting a small tmpfs needs root")
@@ -292,6 +305,7 @@ def nearly_full_disk(tmp_path):
         subprocess.run(["umount", str(disk)])
 
 
+@pytest.mark.slow
 def test_a_video_the_disk_cannot_hold_exits_4_naming_it_and_leaves_no_partial_file(
     nearly_full_disk,
 ):
@@ -319,6 +333,7 @@ def test_a_video_the_disk_cannot_hold_exits_4_naming_it_and_leaves_no_partial_fi
     ["", "t,theta,theta_ref\n", "t,theta,theta_ref\n0.0,0.1,\n", "\x00\x01garbage\x02"],
     ids=["empty", "header-only", "truncated", "garbage"],
 )
+@pytest.mark.slow
 def test_rendering_a_corrupt_trace_exits_2_in_one_line(tmp_path, trace):
     run = tmp_path / "run"
     assert exo("run", "paper-bench", "--set", "duration=0.1", "--out", str(run)).returncode == 0
@@ -335,6 +350,7 @@ def rows(path):
         return list(csv.DictReader(handle))
 
 
+@pytest.mark.slow
 def test_ctrl_c_on_a_sweep_while_it_writes_keeps_every_finished_run_and_resumes(tmp_path):
     out = tmp_path / "sweep"
     sweep = ["sweep", "paper-bench", "--set", "duration=3", "--set", "log_rate=10000",
@@ -376,6 +392,7 @@ def parameters(path):
     ]
 
 
+@pytest.mark.slow
 def test_a_resumed_study_asks_what_an_uninterrupted_one_asks(tmp_path):
     whole, split = tmp_path / "whole", tmp_path / "split"
     assert (
@@ -399,6 +416,7 @@ def test_a_resumed_study_asks_what_an_uninterrupted_one_asks(tmp_path):
     assert len(parameters(split / "trials.csv")) == 1
 
 
+@pytest.mark.slow
 def test_a_journal_cut_short_resumes_after_its_last_whole_record_and_a_binary_one_is_refused(
     tmp_path,
 ):
@@ -427,6 +445,7 @@ def test_a_journal_cut_short_resumes_after_its_last_whole_record_and_a_binary_on
     assert (binary / "study.journal").read_bytes() == b"\x00\xff\xfe binary \x80\n\x01\x02"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("number", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_a_study_stopped_during_its_default_trial_runs_the_defaults_on_resume(tmp_path, number):
     longer = [a if a != "duration=1.6" else "duration=4" for a in SMALL_TUNE]
@@ -452,6 +471,7 @@ def test_a_study_stopped_during_its_default_trial_runs_the_defaults_on_resume(tm
     )
 
 
+@pytest.mark.slow
 def test_a_resume_breaks_the_journal_lock_a_killed_driver_left(tmp_path):
     out = tmp_path / "study"
     assert exo("tune", "hip-gait", "--trials", "1", *SMALL_TUNE, "--out", str(out)).returncode == 0
@@ -480,6 +500,7 @@ def test_a_warning_of_mujoco_goes_into_the_run_not_into_the_working_folder(tmp_p
     assert list(tmp_path.iterdir()) == []  # no MUJOCO_LOG.TXT
 
 
+@pytest.mark.slow
 def test_an_unstable_observer_gain_is_warned_about(tmp_path):
     gain = "controller.observer.gain=[5.0, 0.0, 0.0]"
     result = exo("run", "paper-bench", "--set", "duration=0.2", "--set", gain, "--out",

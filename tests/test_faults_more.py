@@ -31,6 +31,7 @@ def no_traceback(result):
     assert "Traceback" not in result.stderr, result.stderr
 
 
+@pytest.mark.slow
 def test_a_run_into_a_running_sweeps_subfolder_is_refused_naming_the_sweep(tmp_path):
     out = tmp_path / "sweep"
     sweep = start("sweep", "paper-bench", "--set", "duration=2", "--backend", "python", "--grid",
@@ -85,6 +86,7 @@ def _set(line, column, value):
     ],
     ids=["truncated", "nan-angle", "time-reversed", "no-angle-column"],
 )  # fmt: skip
+@pytest.mark.slow
 def test_render_refuses_a_trace_it_cannot_pose_in_one_line(run_folder, tmp_path, edit, words):
     run = _edited(run_folder, tmp_path, edit)
     result = exo("render", str(run))
@@ -94,6 +96,7 @@ def test_render_refuses_a_trace_it_cannot_pose_in_one_line(run_folder, tmp_path,
     assert hidden(run) == []
 
 
+@pytest.mark.slow
 def test_render_takes_the_trace_of_a_diverged_run_up_to_where_it_diverged(run_folder, tmp_path):
     run = _edited(run_folder, tmp_path, lambda lines: lines[:101])
     scores = json.loads((run / "metrics.json").read_text())
@@ -103,6 +106,7 @@ def test_render_takes_the_trace_of_a_diverged_run_up_to_where_it_diverged(run_fo
     assert "(3 frames" in result.stdout  # 0.1 s of trace at 30 fps: t = 0, 1/30, 2/30
 
 
+@pytest.mark.slow
 def test_render_holds_the_run_folder_a_forced_run_into_it_is_refused(tmp_path):
     run = tmp_path / "run"
     assert exo("run", "hip-gait", "--set", "duration=5", "--out", str(run)).returncode == 0
@@ -141,6 +145,7 @@ def identify(log, out, *param):
                *(param or ("--param", "sensor.delay=0:0.1")))  # fmt: skip
 
 
+@pytest.mark.slow
 def test_identify_refuses_an_angle_in_degrees(rig, tmp_path):
     header, table, _ = rig
     degrees = table.copy()
@@ -156,6 +161,7 @@ def test_identify_refuses_an_angle_in_degrees(rig, tmp_path):
     one_line(result, "theta_measured", "beyond the joint's range", "looks like degrees")
 
 
+@pytest.mark.slow
 def test_identify_refuses_a_velocity_57_times_the_angles_derivative(tmp_path):
     run = tmp_path / "run"
     settings = ["--set", "duration=1", "--set", "sensor.delay=0.05"]
@@ -172,6 +178,7 @@ def test_identify_refuses_a_velocity_57_times_the_angles_derivative(tmp_path):
     one_line(result, "omega is", "times the angle's derivative", "looks like degrees")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("where", ["milliseconds", "late-start"])
 def test_identify_takes_a_log_in_milliseconds_or_starting_late_as_it_takes_the_log(
     rig, tmp_path, where
@@ -190,6 +197,7 @@ def test_identify_takes_a_log_in_milliseconds_or_starting_late_as_it_takes_the_l
     assert found["sensor.delay"]["value"] == pytest.approx(module.RIG["delay"], abs=2e-3)
 
 
+@pytest.mark.slow
 def test_identify_warns_that_a_log_not_starting_at_rest_was_replayed_from_rest(rig, tmp_path):
     header, table, _ = rig
     result = identify(write_log(tmp_path / "log.csv", header, table[400:]), tmp_path / "id")
@@ -200,6 +208,7 @@ def test_identify_warns_that_a_log_not_starting_at_rest_was_replayed_from_rest(r
     assert "does not start at rest" in lines[1] and "assumed the rig at rest at 0 rad" in lines[1]
 
 
+@pytest.mark.slow
 def test_identify_returns_promptly_on_ctrl_c(tmp_path):
     t = np.arange(190_000) / 1000.0  # 190 s: 1.9e6 physics steps a replay
     log = tmp_path / "long.csv"
@@ -227,6 +236,7 @@ def test_identify_returns_promptly_on_ctrl_c(tmp_path):
                                     "outside the key's range"]),
     ],
 )  # fmt: skip
+@pytest.mark.slow
 def test_a_search_space_with_invalid_points_is_refused_before_the_first_trial(
     tmp_path, param, words
 ):
@@ -241,6 +251,7 @@ def test_a_search_space_with_invalid_points_is_refused_before_the_first_trial(
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_two_drivers_on_one_sqlite_storage_both_finish(tmp_path):
     storage = f"sqlite:///{tmp_path / 'study.db'}"
     common = ["tune", "hip-gait", "--trials", "6", *TINY_TUNE, "--storage", storage]
@@ -287,6 +298,7 @@ def test_ctrl_c_during_the_imports_exits_130_in_one_line(tmp_path, delay, entry)
     assert not (tmp_path / "r").exists()
 
 
+@pytest.mark.slow
 def test_a_log_rate_that_does_not_divide_the_step_rate_is_refused_with_valid_values(tmp_path):
     result = exo("run", "paper-bench", "--set", "log_rate=3333.33", "--out", str(tmp_path / "r"))
     assert result.returncode == 2
@@ -299,6 +311,7 @@ def test_a_log_rate_that_does_not_divide_the_step_rate_is_refused_with_valid_val
         assert shown.returncode == 0, shown.stderr
 
 
+@pytest.mark.slow
 def test_a_sweep_grid_with_values_known_bad_is_refused_before_anything_runs(tmp_path):
     out = tmp_path / "sweep"
     result = exo("sweep", "paper-bench", "--set", "duration=0.2", "--grid",
@@ -308,6 +321,7 @@ def test_a_sweep_grid_with_values_known_bad_is_refused_before_anything_runs(tmp_
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_a_resumed_sweep_runs_again_a_run_whose_metrics_went_missing(tmp_path):
     out = tmp_path / "sweep"
     sweep = ["sweep", "paper-bench", "--set", "duration=0.2", "--grid",
@@ -340,6 +354,7 @@ def small_disk(tmp_path):
         subprocess.run(["umount", str(disk)])
 
 
+@pytest.mark.slow
 def test_a_plot_the_disk_cannot_hold_exits_4_naming_it_and_keeps_the_run(tmp_path, small_disk):
     arguments = ["run", "hip-gait", "--set", "duration=0.5"]
     measured = tmp_path / "measured"

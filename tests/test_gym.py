@@ -21,6 +21,7 @@ def test_every_builtin_scenario_has_an_id():
 
 
 # the action space is the valve's volts, the angles unbounded: what the plant has
+@pytest.mark.slow
 @pytest.mark.filterwarnings("ignore:.*(symmetric and normalized|infinity)")
 @pytest.mark.parametrize("env_id", ["exo/HipGait-v0", "exo/TreadmillWalk-v0"])
 def test_passes_gymnasiums_checks(env_id):
@@ -104,6 +105,7 @@ def logged(rows, rollout):
     return picked
 
 
+@pytest.mark.slow
 def test_the_observer_smcs_own_currents_make_exo_runs_trace():
     overrides = ["duration=0.15", *NOISY]
     rows, rollout = controlled_episode("hip-gait", overrides)
@@ -122,6 +124,7 @@ def test_the_observer_smcs_own_currents_make_exo_runs_trace():
     assert abs((shut.unwrapped.physics.servo_angle() - last) / last) > 1e-6
 
 
+@pytest.mark.slow
 def test_the_treadmill_observes_the_traces_ground_reactions():
     overrides = ["duration=0.1"]
     rows, rollout = controlled_episode("treadmill-walk", overrides)

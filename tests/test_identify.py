@@ -30,6 +30,7 @@ def run(*argv):
     return cli.main(["identify", *map(str, argv)])
 
 
+@pytest.mark.slow
 def test_the_rigs_hydraulics_and_delay_are_recovered(rig, tmp_path, capsys):
     """Bulk modulus, friction and valve gain, each a third or a quarter off Table 1, within
     5 %; the delay within 2 ms; the residual at the log's noise; identified.toml runs."""
@@ -61,6 +62,7 @@ def two_chamber_rig(tmp_path_factory):
     return rig_log.two_chamber_rig_log(tmp_path_factory.mktemp("rig") / "log.csv")
 
 
+@pytest.mark.slow
 def test_a_two_chamber_rigs_hydraulics_seal_friction_and_delay_are_recovered(
     two_chamber_rig, tmp_path, capsys
 ):
@@ -94,6 +96,7 @@ def test_a_two_chamber_rigs_hydraulics_seal_friction_and_delay_are_recovered(
                      "--out", str(tmp_path / "run")]) == 0  # fmt: skip
 
 
+@pytest.mark.slow
 def test_a_chamber_log_needs_a_two_chamber_plant_and_both_chambers(
     two_chamber_rig, tmp_path, capsys
 ):
@@ -111,6 +114,7 @@ def test_a_chamber_log_needs_a_two_chamber_plant_and_both_chambers(
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_keys_the_log_cannot_separate_get_no_value(rig, tmp_path, capsys):
     """The flow gain is Cd*w*Kv/sqrt(rho): the discharge coefficient and the valve gain
     trade off exactly, so neither is identified and identified.toml keeps the scenario's."""
@@ -128,6 +132,7 @@ def test_keys_the_log_cannot_separate_get_no_value(rig, tmp_path, capsys):
     assert (kept.valve_gain, kept.discharge_coefficient) == (1.26e-4, 0.8)
 
 
+@pytest.mark.slow
 def test_a_run_folders_trace_is_a_log_of_its_own_plant(tmp_path, capsys):
     """exo run writes pressure_measured; identifying the bench's delay and bulk modulus
     from its own trace (logged at the step rate) gives them back."""

@@ -22,6 +22,7 @@ def stride_rms(rollout, stride):
     )  # fmt: skip
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("forgetting", [0.2, 0.5])
 def test_a_periodic_torque_the_model_lacks_is_learnt_as_the_closed_form_predicts(forgetting):
     """The wearer's own hip torque (0.3 of the normative moment, unknown to the controller)
@@ -47,6 +48,7 @@ def test_a_periodic_torque_the_model_lacks_is_learnt_as_the_closed_form_predicts
     assert learnt[1] == pytest.approx(without[1], rel=1e-9)  # nothing learnt from the ramp-in
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("delay", [0.5, 1.5])
 def test_on_the_treadmill_both_hips_track_within_a_degree_and_no_worse(delay):
     """treadmill-walk under the observer-SMC at 0.5 and 1.5 s of delay, the last four of

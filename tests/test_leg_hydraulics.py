@@ -39,6 +39,7 @@ def gravity_torque(model, qpos):
     return data.qfrc_bias[model.joint(hip_exo.HIP.joint).dofadr[0]]
 
 
+@pytest.mark.slow
 def test_trapped_oil_holds_the_leg_against_gravity():
     the_scenario, loop, rollout = released(leakage=0.0)
     theta = rollout.column("theta")
@@ -49,6 +50,7 @@ def test_trapped_oil_holds_the_leg_against_gravity():
     assert torque == pytest.approx(gravity_torque(loop.model, loop.data.qpos), rel=0.01)
 
 
+@pytest.mark.slow
 def test_with_leakage_the_leg_sinks_at_ct_pl_over_displacement():
     the_scenario, _, rollout = released(leakage=8e-13)
     hydraulics = the_scenario.plant.hydraulics

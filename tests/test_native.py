@@ -45,5 +45,6 @@ def test_native_bench_matches_python(assignments):
         ],  # two updates learnt and ramped in
     ],
 )
+@pytest.mark.slow
 def test_native_leg_matches_python(assignments):
     assert_same_trace(scenario.load("hip-gait", ["duration=1.5", *assignments]))

@@ -25,6 +25,7 @@ def test_delay_buffers_are_sized_from_the_delay():
     assert list(none.model.sensor_history[:, 0]) == [0, 0, 0]
 
 
+@pytest.mark.slow
 @needs_numba
 @pytest.mark.parametrize("learning", ["none", "stride"])
 def test_the_compiled_loop_allocates_nothing_per_step(learning):
@@ -63,6 +64,7 @@ def test_a_threaded_batch_resets_every_rollout():
         np.testing.assert_array_equal(result.rollout.trace, alone)
 
 
+@pytest.mark.slow
 def test_without_numba_the_python_path_runs_and_says_so_once():
     code = (
         "import sys; sys.modules['numba'] = None\n"
@@ -77,6 +79,7 @@ def test_without_numba_the_python_path_runs_and_says_so_once():
     assert result.stderr.count("native path unavailable") == 1
 
 
+@pytest.mark.slow
 @needs_numba
 def test_auto_runs_a_short_run_in_python_without_importing_numba_and_a_long_one_native():
     code = (
@@ -93,6 +96,7 @@ def test_auto_runs_a_short_run_in_python_without_importing_numba_and_a_long_one_
     assert simulation.NATIVE_MIN_STEPS == 3000  # 0.3 s at 0.1 ms is the first native run
 
 
+@pytest.mark.slow
 @needs_numba
 def test_bench_json_has_the_promised_figures():
     result = subprocess.run(

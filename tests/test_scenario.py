@@ -167,6 +167,7 @@ def _what_the_domain_builds(the_scenario):
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("domain", sorted(DOMAINS))
 def test_a_domains_sections_are_the_keys_that_change_what_it_builds(domain):
     """Every domain-owned key changes the domain's plant, nominal load, parts or wearer
@@ -197,6 +198,7 @@ def test_a_controllers_sections_are_the_ones_that_change_its_gains():
             assert (repr(other) != repr(gains)) == (section in controller.sections), (kind, section)
 
 
+@pytest.mark.slow
 def test_old_key_names_load_with_a_notice_and_mean_the_same(tmp_path):
     old = tmp_path / "old.toml"
     old.write_text(

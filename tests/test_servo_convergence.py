@@ -96,6 +96,7 @@ def tight(rates, x0, t):
     return solution.y
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("spool_time_constant", [0.0, 0.004])
 def test_ten_volt_sine_matches_a_tight_ode(spool_time_constant):
     the_scenario = bench(10.0, 2.0, f"plant.hydraulics.spool_time_constant={spool_time_constant}")
@@ -110,6 +111,7 @@ def test_ten_volt_sine_matches_a_tight_ode(spool_time_constant):
     assert np.max(np.abs(expected[0])) > 3.0  # rad: the valve was driven hard, both ways
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("spool_time_constant", [0.0, 0.004])
 def test_two_chamber_sine_matches_its_ode(spool_time_constant):
     # from 0.9 rad: the retraction is faster, the rotor drifts back and the chambers stay full
@@ -205,6 +207,7 @@ def gait_rms(assignments, backend=None):
     return metrics.compute(rollout, the_scenario)["rms_error_deg"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("leg", ["plant.leg_mass_scale=1.0", "plant.leg_mass_scale=0.8"])
 def test_gait_errors_agree_with_a_plant_whose_hydraulics_are_substepped(leg, monkeypatch):
     project = gait_rms([leg])
@@ -214,6 +217,7 @@ def test_gait_errors_agree_with_a_plant_whose_hydraulics_are_substepped(leg, mon
     assert project == pytest.approx(gait_rms([leg], "python"), rel=0.03)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("leg", [1.0, 1.2, 0.8])
 def test_true_state_gait_errors_agree_with_a_ten_times_finer_plant(leg):
     """With the controller still at 10 kHz, the plant at 1e-5 s: the multibody converged."""

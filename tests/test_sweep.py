@@ -7,6 +7,8 @@ import subprocess
 import sys
 import time
 
+import pytest
+
 from exo.tools import sweep
 
 
@@ -19,6 +21,7 @@ def rows(path):
         return list(csv.DictReader(handle))
 
 
+@pytest.mark.slow
 def test_sweep_over_three_delays_writes_three_rows(tmp_path):
     out = tmp_path / "sweep"
     result = exo(
@@ -34,6 +37,7 @@ def test_sweep_over_three_delays_writes_three_rows(tmp_path):
     assert (out / "trajectories.png").is_file()
 
 
+@pytest.mark.slow
 def test_a_failing_run_is_recorded_and_the_others_finish(tmp_path):
     out = tmp_path / "sweep"
     result = exo(
@@ -64,6 +68,7 @@ def test_uncompensated_smc_is_recorded_diverged_or_poor(tmp_path):
     assert results[1].status == "diverged" or results[1].metrics["rms_error_rad"] > 0.05
 
 
+@pytest.mark.slow
 def test_interrupting_a_sweep_keeps_every_finished_run(tmp_path):
     out = tmp_path / "sweep"
     command = [

@@ -40,6 +40,7 @@ def carried_weight(the_scenario):
     return (1 - support) * the_scenario.subject.mass * 9.80665
 
 
+@pytest.mark.slow
 def test_the_trace_has_each_legs_columns_and_the_ground_reactions(walk):
     _, rollout = walk
     for column in ("t", "theta_left", "theta_right", "theta_ref_left", "theta_ref_right",
@@ -49,6 +50,7 @@ def test_the_trace_has_each_legs_columns_and_the_ground_reactions(walk):
     assert not rollout.diverged
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("support", [0.3, 0.5])
 def test_the_feet_carry_the_weight_the_harness_leaves(walk, support):
     """Vertical momentum balance: over whole strides the pelvis returns to its height and

@@ -41,6 +41,7 @@ def cluster():
         yield local
 
 
+@pytest.mark.slow
 def test_tuning_on_dask_matches_the_local_pool_and_writes_a_runnable_scenario(tmp_path, cluster):
     on_dask = tmp_path / "dask"
     result = exo(
@@ -86,6 +87,7 @@ def test_tuning_on_dask_matches_the_local_pool_and_writes_a_runnable_scenario(tm
         assert (on_dask / name).is_file()
 
 
+@pytest.mark.slow
 def test_an_interrupted_study_resumes_without_repeating_finished_trials(tmp_path):
     out = tmp_path / "study"
     command = [
@@ -143,6 +145,7 @@ def test_an_interrupted_study_resumes_without_repeating_finished_trials(tmp_path
         ("controller.smc.lambda2=abc", "controller.smc.lambda2"),
     ],
 )
+@pytest.mark.slow
 def test_an_invalid_search_space_exits_2_in_one_line(tmp_path, param, named):
     result = exo(
         "tune", "hip-gait", "--trials", "2", "--param", param, "--out", str(tmp_path / "t")
@@ -153,6 +156,7 @@ def test_an_invalid_search_space_exits_2_in_one_line(tmp_path, param, named):
     assert not (tmp_path / "t").exists()
 
 
+@pytest.mark.slow
 def test_a_trial_whose_dask_task_fails_is_marked_fail_and_the_study_goes_on(tmp_path):
     """A worker killed under its task (and no retries allowed) fails the trial: FAIL in the
     study, said on stderr, and not given to the sampler as a score."""

@@ -14,6 +14,7 @@ def exo(*args):
     return subprocess.run([sys.executable, "-m", "exo", *args], capture_output=True, text=True)
 
 
+@pytest.mark.slow
 def test_gait_run_writes_a_video_a_plot_metrics_and_a_trace(tmp_path):
     out = tmp_path / "gait"
     result = exo(
@@ -36,6 +37,7 @@ def test_gait_run_writes_a_video_a_plot_metrics_and_a_trace(tmp_path):
     assert 0 < data.index(b"moov") < data.index(b"mdat")  # the index first: it streams
 
 
+@pytest.mark.slow
 def test_render_a_saved_run_larger_than_the_default_buffer(tmp_path):
     out = tmp_path / "bench"
     assert exo("run", "paper-bench", "--set", "duration=0.2", "--out", str(out)).returncode == 0
@@ -60,6 +62,7 @@ def test_odd_video_size_is_refused_in_one_line(tmp_path):
     assert not (tmp_path / "x").exists()
 
 
+@pytest.mark.slow
 def test_treadmill_run_shows_both_legs_and_the_moving_belt(tmp_path):
     """Two frames a stride apart differ where the legs and the belt's stripes are, and the
     plot gains the ground-reaction panel."""

@@ -15,6 +15,7 @@ def exo(*args, env=None, wrapper=()):
     )  # fmt: skip
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="no xvfb-run (apt-get install xvfb)")
 def test_view_runs_the_closed_loop_in_the_viewer_to_the_end():
     result = exo(
