@@ -23,7 +23,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from exo.controllers.observer import history_length, past_angle, record_angle, rotor_step
+from exo.controllers.observer import history_length, record_angle, rotor_step, seen_angle
 from exo.core.chambers import MIN_VOLUME, chamber_pressures, orifice
 from exo.core.kernel import kernel
 
@@ -122,15 +122,8 @@ def chamber_observer_step(estimate, history, cursor, state, measured, valve_curr
     spread = 1.0 + eta * eta
     angle = estimate[0]
     velocity = estimate[1]
-    seen = 0.5 * (
-        past_angle(history, cursor, gains.delay_1, h)
-        + past_angle(history, cursor, gains.delay_2, h)
-    )
-    innovation = measured[0] - seen
-    seen_sum = 0.5 * (
-        past_angle(state.history, state.cursor, gains.delay_1, h)
-        + past_angle(state.history, state.cursor, gains.delay_2, h)
-    )
+    innovation = measured[0] - seen_angle(history, cursor, gains)
+    seen_sum = seen_angle(state.history, state.cursor, gains)  # the sum's ring, as the angle's
     sum_innovation = pressure_sum(chambers, measured[3], measured[4]) - seen_sum
     load_correction = h * gains.gain_pressure * innovation / spread
     sum_correction = h * gains.gain_angle * sum_innovation / spread

@@ -134,6 +134,16 @@ def past_angle(history, cursor, delay, timestep):
 
 
 @kernel
+def seen_angle(history, cursor, gains):
+    """The estimate the late measurement is compared with: the mean of the ring's values
+    ``gains.delay_1`` and ``gains.delay_2`` late (one read when the two are equal)."""
+    seen = past_angle(history, cursor, gains.delay_1, gains.timestep)
+    if gains.delay_2 == gains.delay_1:
+        return seen  # 0.5 * (x + x) is x to the bit
+    return 0.5 * (seen + past_angle(history, cursor, gains.delay_2, gains.timestep))
+
+
+@kernel
 def record_angle(history, cursor, angle):
     """Append the newest angle estimate to the ring."""
     cursor[0] += 1
@@ -180,11 +190,7 @@ def observer_step(
     h = gains.timestep
     velocity = estimate[1]
     pressure = estimate[2]
-    seen = 0.5 * (
-        past_angle(history, cursor, gains.delay_1, h)
-        + past_angle(history, cursor, gains.delay_2, h)
-    )
-    innovation = measured_angle - seen
+    innovation = measured_angle - seen_angle(history, cursor, gains)
     explicit = pressure + h * (
         -model.psi1 * velocity - model.psi2 * pressure + gains.gain_pressure * innovation
     )
