@@ -4,9 +4,37 @@ trials): what it does, how far, how long is left; silent when stderr is not a te
 import sys
 
 
+class _Silent:
+    """A bar that prints nothing, for stderr that is not a terminal (tqdm, 0.15 s to import,
+    stays unimported: a short run's start-up)."""
+
+    def __init__(self, done):
+        self.n = done
+
+    def update(self, count=1):
+        self.n += count
+
+    def set_postfix_str(self, text, refresh=True):
+        """Nothing to show."""
+
+    def set_description_str(self, text, refresh=True):
+        """Nothing to show."""
+
+    def close(self):
+        """Nothing to close."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *_):
+        return False
+
+
 def bar(total, done=0, unit="run", description=None, bar_format=None, leave=True):
     """A tqdm bar of ``total`` items, ``done`` of them finished; silent (it prints nothing)
     when stderr is not a terminal; ``leave``: its last state stays on the terminal."""
+    if not sys.stderr.isatty():
+        return _Silent(done)
     from tqdm import tqdm
 
     return tqdm(
