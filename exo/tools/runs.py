@@ -24,11 +24,16 @@ PACKAGES = ("hydraulic-exo", "mujoco", "numpy", "numba", "dm-control", "pydantic
 
 
 def versions():
-    """{package: version} of the packages a result depends on."""
+    """{package: version} of the packages a result depends on (from the imported modules
+    where a run has imported them: reading an installed package's metadata costs 10 ms)."""
+    import mujoco
+    import pydantic
+
     found = {"python": platform.python_version()}
+    imported = {"mujoco": mujoco.__version__, "numpy": np.__version__, "pydantic": pydantic.VERSION}
     for name in PACKAGES:
         try:
-            found[name] = importlib.metadata.version(name)
+            found[name] = imported.get(name) or importlib.metadata.version(name)
         except importlib.metadata.PackageNotFoundError:
             found[name] = None
     return found
