@@ -237,6 +237,16 @@ def test_two_chamber_friction_and_an_unknown_leg_mass_stay_within_a_few_tenths(a
     assert rms(assignments) <= 0.3
 
 
+def test_the_matched_scenarios_controller_follows_its_plant_to_the_load_pressure_servo():
+    matched = scenario.load("hip-gait-two-chamber-matched")
+    assert matched.controller.nominal.hydraulics.servo_model == "two-chamber"
+    switched = scenario.load(
+        "hip-gait-two-chamber-matched", ["plant.hydraulics.servo_model=load-pressure"]
+    )
+    assert switched.plant.hydraulics.servo_model == "load-pressure"
+    assert switched.controller.nominal.hydraulics.servo_model == "load-pressure"
+
+
 def test_the_mismatch_scenario_keeps_the_papers_model_and_the_matched_one_tracks():
     mismatch = scenario.load("hip-gait-two-chamber")
     assert mismatch.controller.nominal.hydraulics.servo_model == "load-pressure"
