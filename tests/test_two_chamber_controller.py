@@ -237,6 +237,30 @@ def test_two_chamber_friction_and_an_unknown_leg_mass_stay_within_a_few_tenths(a
     assert rms(assignments) <= 0.3
 
 
+def test_each_chamber_transducer_carries_its_own_pressure_noise():
+    """pressure_measured_1 and _2 are P1 and P2 one delay (0.5 s, 500 rows at 1 kHz) late
+    plus independent Gaussian noise of sensor.noise.pressure: the residual's spread is the
+    noise's added to the quiet run's (within 10 %), the two uncorrelated; without noise it is
+    the gauges' one step older and the logging's."""
+    settings = ["duration=2", "seed=3"]
+    spreads = {}
+    for noise in (0.0, 2e4):
+        the_scenario = scenario.load(
+            "hip-gait-two-chamber-matched", [*settings, f"sensor.noise.pressure={noise}"]
+        )
+        rollout = simulation.simulate(the_scenario)
+        residuals = [
+            rollout.column(f"pressure_measured_{i}")[500:] - rollout.column(f"pressure_{i}")[:-500]
+            for i in (1, 2)
+        ]
+        spreads[noise] = [float(np.std(r)) for r in residuals]
+        if noise:
+            assert abs(np.corrcoef(*residuals)[0, 1]) < 0.1
+    assert max(spreads[0.0]) < 5e3
+    for quiet, noisy in zip(spreads[0.0], spreads[2e4], strict=True):
+        assert noisy == pytest.approx(np.hypot(quiet, 2e4), rel=0.1)
+
+
 def test_the_matched_scenarios_controller_follows_its_plant_to_the_load_pressure_servo():
     matched = scenario.load("hip-gait-two-chamber-matched")
     assert matched.controller.nominal.hydraulics.servo_model == "two-chamber"

@@ -64,13 +64,14 @@ class EnvironmentLoop(simulation.ClosedLoop):
         self.rng, self._ahead = rng, None
 
     def next_noise(self):
-        """float64[servos, 3]: the noise the next step's measurements get (drawn once)."""
+        """float64[servos, 3 or 5]: the noise the next step's measurements get (drawn once)."""
         if self._ahead is None:
             self._ahead = super().noise(1)
-        return self._ahead[0] if self._ahead.shape[0] else np.zeros((self.servos, 3))
+        return self._ahead[0] if self._ahead.shape[0] else np.zeros((self.servos, 5))
 
     def noise(self, steps):
-        """float64[steps, servos, 3] as the ClosedLoop draws it, the row drawn ahead first."""
+        """float64[steps, servos, 3 or 5] as the ClosedLoop draws it, the row drawn ahead
+        first."""
         ahead, self._ahead = self._ahead, None
         if ahead is None or not ahead.shape[0]:
             return super().noise(steps)
@@ -140,10 +141,11 @@ class Physics(dm_mujoco.Physics):
 
     def chamber_measurements(self):
         """float64[servos, 2]: the late chamber pressures (P1, P2) in Pa each servo's
-        controller sees now; NaN where the servos have no chambers."""
-        layout = self._runner.cfg.layout
+        controller sees now, noise included; NaN where the servos have no chambers."""
+        runner = self._runner
+        noise, layout = runner.next_noise(), runner.cfg.layout
         return np.array([
-            loop.chamber_measured(self.data.sensordata, layout, servo)
+            loop.chamber_measured(self.data.sensordata, layout, servo, tuple(noise[servo]))
             for servo in range(self.servos)
         ])  # fmt: skip
 

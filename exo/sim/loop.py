@@ -131,7 +131,7 @@ class LoopState(NamedTuple):
     """Mutable state, preallocated: nothing is allocated per step."""
 
     controllers: tuple  # one controller state per servo
-    noise: object  # float64[steps, S, 3]: measurement noise per step (or shape [0, S, 3])
+    noise: object  # float64[steps, S, 3 or 5]: measurement noise per step (or [0, S, 3 or 5])
     last: object  # float64[columns]: this step's trace row, as far as it is known
 
 
@@ -173,13 +173,13 @@ def measured(sensordata, layout, servo, noise):
 
 
 @kernel
-def chamber_measured(sensordata, layout, servo):
-    """The late chamber pressures (P1, P2) in Pa the controller of ``servo`` sees: NaN
-    where the servo has no chambers."""
+def chamber_measured(sensordata, layout, servo, noise):
+    """The late chamber pressures (P1, P2) in Pa the controller of ``servo`` sees, with
+    ``noise`` (the 4th and 5th of 5 values) added: NaN where the servo has no chambers."""
     if layout.chambers == 0:
         return math.nan, math.nan
     address = layout.index[CHAMBER_SENSOR, servo]
-    return sensordata[address], sensordata[address + 1]
+    return sensordata[address] + noise[3], sensordata[address + 1] + noise[4]
 
 
 @kernel
@@ -276,15 +276,16 @@ def run_steps(
                         last[servo_column(servo, WEARER_TORQUE)] = layout.wearer_gain * moment
             if to_control != 0:
                 continue
-            noise = (0.0, 0.0, 0.0)
+            noise = (0.0, 0.0, 0.0, 0.0, 0.0)
             if state.noise.shape[0] > 0:
+                draws = state.noise[k, servo]
+                chambers = draws.shape[0] == 5  # the two transducers' draws follow
                 noise = (
-                    state.noise[k, servo, 0],
-                    state.noise[k, servo, 1],
-                    state.noise[k, servo, 2],
-                )
+                    draws[0], draws[1], draws[2], draws[3] if chambers else 0.0,
+                    draws[4] if chambers else 0.0,
+                )  # fmt: skip
             angle, velocity, pressure = measured(sensordata, layout, servo, noise)
-            chamber_1, chamber_2 = chamber_measured(sensordata, layout, servo)
+            chamber_1, chamber_2 = chamber_measured(sensordata, layout, servo, noise)
             late = (angle, velocity, pressure, chamber_1, chamber_2)
             reference = pose[driven]
             current, theta_hat, load_torque = registry.step(

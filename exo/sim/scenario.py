@@ -79,7 +79,9 @@ class NoiseSettings(_Section):
 
     angle: float = Field(0.0, ge=0, description="hip angle noise, rad")
     velocity: float = Field(0.0, ge=0, description="hip velocity noise, rad/s")
-    pressure: float = Field(0.0, ge=0, description="load pressure noise, Pa")
+    pressure: float = Field(
+        0.0, ge=0, description="load pressure noise, Pa; on two chambers each transducer's too"
+    )
 
 
 class SensorSettings(_Section):

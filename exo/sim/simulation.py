@@ -193,7 +193,8 @@ class ClosedLoop:
         self.trace_layout = self.domain.trace(scenario)
         self.rows = self.steps // self.cfg.log_every + 1
         noise = scenario.sensor.noise
-        self.noise_std = np.array([noise.angle, noise.velocity, noise.pressure])
+        transducers = [noise.pressure] * 2 if self.cfg.layout.chambers else []  # P1 and P2
+        self.noise_std = np.array([noise.angle, noise.velocity, noise.pressure, *transducers])
         self.reset()
 
     @property
@@ -211,7 +212,7 @@ class ClosedLoop:
                 registry.STATES[type(gains)](gains, angle, p)
                 for gains, angle, p in zip(self.cfg.controllers, angles, pressures, strict=True)
             ),
-            noise=np.zeros((0, self.servos, 3)),
+            noise=np.zeros((0, self.servos, self.noise_std.size)),
             last=np.zeros(self.cfg.layout.columns),
         )
         self.rng = np.random.default_rng(self.scenario.seed)
@@ -221,10 +222,11 @@ class ClosedLoop:
         self.wall_time = 0.0
 
     def noise(self, steps):
-        """float64[steps, servos, 3] of measurement noise, drawn from the run's generator."""
+        """float64[steps, servos, 3] of measurement noise (angle, velocity, load pressure;
+        then P1 and P2 on a two-chamber servo: 5), drawn from the run's generator."""
         if not self.noise_std.any():
-            return np.zeros((0, self.servos, 3))
-        return self.rng.standard_normal((steps, self.servos, 3)) * self.noise_std
+            return np.zeros((0, self.servos, self.noise_std.size))
+        return self.rng.standard_normal((steps, self.servos, self.noise_std.size)) * self.noise_std
 
     def advance(self, steps, progress=None):
         """Step up to ``steps`` more (to the end at most); returns the loop status."""
