@@ -290,7 +290,9 @@ class Scenario(_Section):
     log_rate: float = Field(1000.0, gt=0, le=1e5, description="trace rows per second, Hz")
     seed: int = Field(0, ge=0, description="seed of the measurement noise")
     backend: Literal["auto", "native", "python"] = Field(
-        "auto", description="auto: native when numba works, else python"
+        "auto",
+        description="auto: native when numba works and the run has 3000 steps or more (a "
+        "shorter one starts faster in python), else python",
     )
     subject: SubjectSettings = SubjectSettings()
     wearer: WearerSettings = WearerSettings()

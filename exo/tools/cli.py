@@ -482,7 +482,7 @@ def add_run_parser(commands):
     _plot_argument(run, "also plot DIR/plot.png (angle, error, pressure, valve current)")
     _backend_argument(
         run, None, "closed-loop implementation (default: the scenario's, auto = native if "
-        "numba works)",
+        "numba works and the run has 3000 steps or more)",
     )  # fmt: skip
     _video_arguments(run)
     run.set_defaults(handler=command_run)
