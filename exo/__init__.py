@@ -6,15 +6,18 @@ MuJoCo would refuse (with a traceback at its import) is replaced by that choice,
 one-line warning.
 """
 
+import os
 import signal
 import sys
 
 
 def _interrupted_early(number, frame):
-    """Ctrl-C or SIGTERM before the command line has set up its own handling: one line."""
+    """Ctrl-C or SIGTERM before the command line has set up its own handling: one line,
+    then out at once (nothing is written yet; a SystemExit raised here could land in an
+    import's weakref callback, where Python prints it as an ignored exception)."""
     what = "interrupted" if number == signal.SIGINT else "terminated"
-    print(f"exo: {what}; nothing was written", file=sys.stderr)
-    sys.exit(130 if number == signal.SIGINT else 143)
+    print(f"exo: {what}; nothing was written", file=sys.stderr, flush=True)
+    os._exit(130 if number == signal.SIGINT else 143)
 
 
 # python -m exo is locating its module, or the installed `exo` command is starting: the
@@ -24,7 +27,6 @@ if sys.argv[:1] == ["-m"] or sys.argv[0].rsplit("/", 1)[-1] == "exo":
     signal.signal(signal.SIGTERM, _interrupted_early)
 
 import ctypes.util  # noqa: E402
-import os  # noqa: E402
 
 MUJOCO_GL_VALUES = ("egl", "osmesa", "glx", "glfw", "disable", "disabled", "off", "false", "0",
                     "enable", "enabled", "on", "true", "1", "")  # fmt: skip

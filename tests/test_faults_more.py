@@ -290,10 +290,10 @@ def test_ctrl_c_during_the_imports_exits_130_in_one_line(tmp_path, delay, entry)
     process.send_signal(signal.SIGINT)
     _, stderr = process.communicate(timeout=120)
     assert "Traceback" not in stderr, stderr
-    if process.returncode == -signal.SIGINT:  # the interpreter itself had not started yet
-        assert stderr == ""
-    else:
-        assert process.returncode == 130, stderr
+    if process.returncode == -signal.SIGINT and not stderr:
+        pass  # the interpreter itself had not started yet
+    else:  # 130, or (in the run, once started) the interpreter's own death by SIGINT
+        assert process.returncode in (130, -signal.SIGINT), stderr
         assert len(stderr.strip().splitlines()) == 1 and "interrupted" in stderr, stderr
     assert not (tmp_path / "r").exists()
 
