@@ -73,7 +73,7 @@ def new_state(gains, angle, pressure):
     )
 
 
-@kernel
+@kernel(inline=True)
 def step(gains, state, t, measured, reference, pose):
     """The SMC on the estimate towards the reference less the learnt correction, then the
     observer advanced with its current, and the learning given the late angle."""

@@ -6,6 +6,9 @@ numba-compiled function it is compiled into it unchanged. Marking costs nothing:
 imported only when the native path starts (:func:`compile_with`), so a short run on the
 Python path never pays numba's start-up.
 
+``@kernel(inline=True)`` marks one that numba inlines where it is called: a call passes
+its tuples by value, and a controller's gains are hundreds of bytes copied per step.
+
 Write powers as products (``x * x * x``, not ``x**3``): Python computes ``**`` with
 ``pow`` and numba with multiplications, and a last-bit difference can grow, near the
 valve's limits, into visibly different traces.
@@ -15,12 +18,15 @@ _marked = []
 _register = None
 
 
-def kernel(function):
-    """Mark ``function`` as compilable per-step math; returns it unchanged."""
+def kernel(function=None, *, inline=False):
+    """Mark ``function`` as compilable per-step math (inlined where called when
+    ``inline``); returns it unchanged."""
+    if function is None:
+        return lambda function: kernel(function, inline=inline)
     if _register is None:
-        _marked.append(function)
+        _marked.append((function, inline))
     else:
-        _register(function)
+        _register(function, inline)
     return function
 
 
@@ -29,7 +35,11 @@ def compile_with(register_jitable):
     ``register_jitable`` (called once, by :mod:`exo.sim.native`)."""
     global _register
     if _register is None:
-        _register = register_jitable
-        for function in _marked:
-            register_jitable(function)
+
+        def register(function, inline):
+            register_jitable(inline="always" if inline else "never")(function)
+
+        _register = register
+        for function, inline in _marked:
+            _register(function, inline)
         _marked.clear()

@@ -29,7 +29,7 @@ import mujoco
 
 from exo.controllers import registry
 from exo.core.kernel import kernel
-from exo.physics.gait import hip_moment
+from exo.physics.gait import hip_moment, leg_references
 from exo.sim.references import Reference, leg_reference
 
 RUNNING, NOT_FINITE, BEYOND_ANGLE = 0, 1, 2  # loop status; the last two: diverged
@@ -255,6 +255,8 @@ def run_steps(
     last = state.last
     first_joint = 1 + layout.servos * SERVO_WIDTH
     first_chamber = first_joint + WEARER_JOINT_COLUMNS * layout.wearer_joints + layout.gauges
+    periodic = cfg.reference.periodic
+    gait, lags, starts = cfg.reference.gait, cfg.reference.lags, cfg.reference.starts
     to_control = -first_step % cfg.control_every  # steps until the next control, log row
     to_log = -first_step % cfg.log_every
     for k in range(steps):
@@ -262,8 +264,11 @@ def run_steps(
         set_chamber_gauges(act, ctrl, layout)
         for servo in range(layout.servos):
             driven = index[SERVO_JOINT, servo]
-            pose = leg_reference(cfg.reference, servo, driven, t)
-            if cfg.reference.periodic:
+            if periodic:  # the gait's parts alone: the whole Reference is copied per call
+                pose = leg_references(gait, t, lags[servo], starts[servo])
+            else:
+                pose = leg_reference(cfg.reference, servo, driven, t)
+            if periodic:
                 for joint in range(layout.wearer_joints):
                     if index[JOINT_LEG, joint] == servo:
                         ctrl[index[JOINT_CTRL, joint]] = wearer_joint_target(pose, layout, joint)
@@ -271,7 +276,7 @@ def run_steps(
                         last[first_joint + WEARER_JOINT_COLUMNS * joint + 1] = pose[gait_joint][0]
                 for wearer in range(layout.wearers):
                     if index[WEARER_SERVO, wearer] == servo:
-                        moment = hip_moment(cfg.reference.gait, t, cfg.reference.lags[servo])
+                        moment = hip_moment(gait, t, lags[servo])
                         ctrl[index[WEARER_CTRL, wearer]] = layout.wearer_gain * moment
                         last[servo_column(servo, WEARER_TORQUE)] = layout.wearer_gain * moment
             if to_control != 0:

@@ -241,7 +241,7 @@ if numba is not None:
     _record = numba.njit(nogil=True, cache=True, error_model="numpy")(_record_borrowed)
     _replay_compiled = numba.njit(nogil=True, cache=True)(_replay)
 
-    @overload(registry.step)
+    @overload(registry.step, inline="always")  # the gains are not copied once more per step
     def _controller_step(gains, state, t, measured, reference, pose):
         step = registry.STEPS[gains.instance_class]
 
