@@ -264,11 +264,10 @@ def run_steps(
         set_chamber_gauges(act, ctrl, layout)
         for servo in range(layout.servos):
             driven = index[SERVO_JOINT, servo]
-            if periodic:  # the gait's parts alone: the whole Reference is copied per call
-                pose = leg_references(gait, t, lags[servo], starts[servo])
-            else:
+            if not periodic:
                 pose = leg_reference(cfg.reference, servo, driven, t)
-            if periodic:
+            else:  # from the gait's parts alone: a call copies the whole Reference it is given
+                pose = leg_references(gait, t, lags[servo], starts[servo])
                 for joint in range(layout.wearer_joints):
                     if index[JOINT_LEG, joint] == servo:
                         ctrl[index[JOINT_CTRL, joint]] = wearer_joint_target(pose, layout, joint)
