@@ -64,6 +64,13 @@ def test_a_threaded_batch_resets_every_rollout():
         np.testing.assert_array_equal(result.rollout.trace, alone)
 
 
+def fresh_python(code):
+    """``code`` run in a fresh interpreter, which must succeed; the CompletedProcess."""
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    return result
+
+
 @pytest.mark.slow
 def test_without_numba_the_python_path_runs_and_says_so_once():
     code = (
@@ -73,8 +80,7 @@ def test_without_numba_the_python_path_runs_and_says_so_once():
         "a = simulation.simulate(s); b = simulation.simulate(s)\n"
         "print(a.backend, b.backend)\n"
     )
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert result.returncode == 0, result.stderr
+    result = fresh_python(code)
     assert result.stdout.split() == ["python", "python"]
     assert result.stderr.count("native path unavailable") == 1
 
@@ -90,9 +96,7 @@ def test_auto_runs_a_short_run_in_python_without_importing_numba_and_a_long_one_
         "long = simulation.ClosedLoop(scenario.load('hip-gait', ['duration=0.3']))\n"
         "print(long.backend, 'numba' in sys.modules)\n"
     )
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert result.returncode == 0, result.stderr
-    assert result.stdout.split() == ["python", "False", "native", "True"]
+    assert fresh_python(code).stdout.split() == ["python", "False", "native", "True"]
     assert simulation.NATIVE_MIN_STEPS == 3000  # 0.3 s at 0.1 ms is the first native run
 
 
