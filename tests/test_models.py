@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from exo.physics import actuator, leg
+from exo.physics import actuator, gait, leg
 from exo.sim import scenario
 from exo.sim.domains import DOMAINS, hip_exo, parts, treadmill
 
@@ -76,10 +76,11 @@ def test_the_composed_models_have_every_part_their_domains_name(domain_name):
             model.sensor(sensor)
     for joint in the_parts.wearer_joints:
         model.actuator(joint.actuator), model.joint(joint.joint)
-    for wearer in the_parts.wearers:
+    moved = {gait.HIP_MOMENT: "hip", gait.KNEE_MOMENT: "knee", gait.ANKLE_MOMENT: "ankle"}
+    for wearer in the_parts.wearers:  # each on its moment's joint of its servo's leg
+        leg = the_parts.servos[wearer.servo].leg
         assert (
-            model.actuator(wearer.actuator).trnid[0]
-            == model.joint(the_parts.servos[wearer.servo].joint).id
+            model.actuator(wearer.actuator).trnid[0] == model.joint(leg + moved[wearer.moment]).id
         )
     for gauge in the_parts.gauges:
         assert gauge.component < model.sensor(gauge.sensor).dim[0]
@@ -106,7 +107,7 @@ def test_the_treadmill_has_both_legs_with_their_soles_on_the_belt():
     model.actuator("harness"), model.sensor("pelvis_height")
     # only the soles collide, and only with the belt
     colliding = {model.geom(g).name for g in range(model.ngeom) if model.geom_contype[g]}
-    assert colliding == {p + s for p, _ in treadmill.SIDES for s in ("heel", "toe")}
+    assert colliding == {p + s for p, _ in treadmill.SIDES for s in parts.SOLES}
 
 
 def test_the_stand_holds_the_leg_without_soles():
@@ -115,7 +116,7 @@ def test_the_stand_holds_the_leg_without_soles():
     assert model.body(prefix + "thigh").parentid[0] == model.body("pelvis").id
     assert model.body("pelvis").parentid[0] == 0 and model.body_dofnum[model.body("pelvis").id] == 0
     names = {model.geom(g).name for g in range(model.ngeom)}
-    assert not names & {prefix + "heel", prefix + "toe"}
+    assert not names & {prefix + sole for sole in parts.SOLES}
     assert not model.geom_contype.any() and not model.geom_conaffinity.any()  # nothing collides
 
 
@@ -123,7 +124,9 @@ def test_the_stand_holds_the_leg_without_soles():
 def test_the_stand_and_both_treadmill_legs_are_the_same_leg(height):
     """The leg of one scenario on the stand and on each side of the treadmill: the same masses,
     inertias, centres of mass, segment lengths, joint axes and ranges, servos and hydraulics."""
-    the_scenario = scenario.load("treadmill-walk", [f"subject.height={height}"])
+    the_scenario = scenario.load(  # the stand's wearer: the stiff servos
+        "treadmill-walk", [f"subject.height={height}", "wearer.joints=servo"]
+    )
     stand = compiled(hip_exo.spec(the_scenario))
     walker = compiled(treadmill.spec(the_scenario))
     own = hip_exo.HIP.leg  # the prefix of the stand's leg's names

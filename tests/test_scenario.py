@@ -162,8 +162,7 @@ def _what_the_domain_builds(the_scenario):
     return (
         domain.spec(the_scenario).to_xml(),
         repr(domain.nominal_loads(the_scenario)),
-        repr(domain.parts(the_scenario)),
-        domain.wearer_gain(the_scenario),
+        repr(domain.parts(the_scenario)),  # the wearer's torques' gains with them
     )
 
 

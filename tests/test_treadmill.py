@@ -74,9 +74,9 @@ def test_each_foot_is_in_stance_about_sixty_percent_of_a_stride(walk):
     rows = settled(the_scenario, rollout)
     loaded = [rollout.column(f"grf_{side}")[rows] > treadmill.STANCE_FORCE
               for side in ("left", "right")]  # fmt: skip
-    for foot in loaded:
-        assert 0.55 <= foot.mean() <= 0.65
-    assert 0.1 <= np.mean(loaded[0] & loaded[1]) <= 0.3
+    for foot in loaded:  # 55 to 67 %: a person's range, the walking targets (docs/physics.md §9)
+        assert 0.55 <= foot.mean() <= 0.67
+    assert 0.1 <= np.mean(loaded[0] & loaded[1]) <= 2 * 0.67 - 1  # as the stance allows
     assert not np.any(~loaded[0] & ~loaded[1])
 
 
@@ -125,7 +125,7 @@ def test_metrics_score_both_hips_and_the_walk(walk):
 def matched(assignments=()):
     """treadmill-walk with the belt at the domain's default: matched to the gait."""
     raw = scenario.load_raw("treadmill-walk")
-    del raw["treadmill"]["speed"]
+    raw.get("treadmill", {}).pop("speed", None)  # treadmill-walk sets none: the default
     return scenario.validate(scenario.apply_assignments(raw, assignments))
 
 

@@ -296,7 +296,7 @@ def test_the_trace_declares_each_servos_chamber_columns_where_the_loop_writes_th
     the_scenario = scenario.load(name, [TWO_CHAMBER, "duration=0.05"])
     domain = plant.domain(the_scenario)
     layout = domain.trace(the_scenario)
-    compiled = parts.layout(plant.plant_model(the_scenario), domain.parts(the_scenario), 0.0)
+    compiled = parts.layout(plant.plant_model(the_scenario), domain.parts(the_scenario))
     assert len(layout.columns) == compiled.columns
     assert len(layout.chambers) == len(layout.servos) == compiled.chambers
     rollout = simulation.simulate(the_scenario)

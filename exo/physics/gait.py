@@ -1,8 +1,11 @@
 """Gait references: the normative walking data as smooth periodic trajectories.
 
-The hip, knee and ankle angles and the hip moment of ``data/gait_normal_walking.csv``
-(Plug-in Gait normal data, 0-100 % of the cycle) are fitted with Fourier series of
-:data:`HARMONICS` harmonics, so every trajectory has analytic derivatives up to the third.
+The hip, knee and ankle angles and the hip moment of ``data/gait_normal_walking.csv``, and
+the knee and ankle moments of ``data/gait_joint_moments.csv`` (Plug-in Gait normal data, 0-100 %
+of the cycle) are fitted with Fourier series of :data:`HARMONICS` harmonics, so every
+trajectory has analytic derivatives up to the third. The moments are the internal ones per kg
+of body mass, each signed as its joint's angle (hip and knee flexion, ankle dorsiflexion
+positive).
 
 - Pelvic tilt: the data's hip angle is thigh relative to pelvis and includes about 10 deg
   of anterior pelvic tilt. On the test stand the pelvis is upright, so the hip reference
@@ -28,30 +31,36 @@ from exo.core.fourier import fourier
 from exo.core.kernel import kernel
 
 DATA = importlib.resources.files("exo") / "data" / "gait_normal_walking.csv"
+MOMENTS = importlib.resources.files("exo") / "data" / "gait_joint_moments.csv"
 HARMONICS = 10  # every joint within 0.2 deg RMS of the data (max 0.6 deg, the knee)
-HIP, KNEE, ANKLE, HIP_MOMENT = 0, 1, 2, 3
+HIP, KNEE, ANKLE, HIP_MOMENT, KNEE_MOMENT, ANKLE_MOMENT = range(6)
 GAIT, SIT_TO_STAND = 0, 1
 SIT_PHASES = (0.15, 0.45, 0.6, 0.9)  # start flexing, seated, start extending, standing
 
 
 class GaitReference(NamedTuple):
-    """Periodic joint trajectories; angles in rad, the hip moment in N m/kg (flexion +)."""
+    """Periodic joint trajectories; angles in rad, the moments in N m/kg (as the angles)."""
 
     kind: int  # GAIT or SIT_TO_STAND
-    coefficients: object  # float64[4, 2, HARMONICS + 1]: joint, (cos, sin), harmonic
+    coefficients: object  # float64[6, 2, HARMONICS + 1]: series, (cos, sin), harmonic
     stride_time: float  # s, the period (the sit-to-stand cycle time)
     ramp_time: float  # s
     amplitude_scale: float
     sit_angles: object  # float64[3]: hip, knee, ankle when seated, rad
-    starts: object  # float64[4]: each series at t = 0 (unscaled), where the ramp starts
+    starts: object  # float64[6]: each series at t = 0 (unscaled), where the ramp starts
+
+
+def _table(path):
+    with path.open() as handle:
+        rows = list(csv.DictReader(line for line in handle if not line.startswith("#")))
+    return {key: np.array([float(row[key]) for row in rows]) for key in rows[0]}
 
 
 @functools.cache
 def normative():
-    """{column: array} of the normative gait table (2 % steps, 0 to 100 %)."""
-    with DATA.open() as handle:
-        rows = list(csv.DictReader(line for line in handle if not line.startswith("#")))
-    return {key: np.array([float(row[key]) for row in rows]) for key in rows[0]}
+    """{column: array} of the normative gait tables (2 % steps, 0 to 100 %): the angles,
+    the hip moment and power, the knee and ankle moments."""
+    return _table(DATA) | _table(MOMENTS)
 
 
 def fit(values, harmonics=HARMONICS):
@@ -65,19 +74,21 @@ def fit(values, harmonics=HARMONICS):
 
 
 def coefficients(pelvic_tilt_deg=10.0, harmonics=HARMONICS):
-    """float64[4, 2, harmonics + 1] for hip, knee, ankle (rad) and hip moment (N m/kg)."""
+    """float64[6, 2, harmonics + 1] for hip, knee, ankle (rad) and their moments (N m/kg)."""
     data = normative()
     columns = (
         np.radians(data["hip_deg"] - pelvic_tilt_deg),
         np.radians(data["knee_deg"]),
         np.radians(data["ankle_dorsi_deg"]),
         -data["hip_moment_Nm_per_kg"],  # the table is extensor positive
+        -data["knee_moment_Nm_per_kg"],  # extensor positive
+        -data["ankle_moment_Nm_per_kg"],  # plantarflexor positive
     )
     return np.array([fit(column, harmonics) for column in columns])
 
 
 def series_starts(coefficients):
-    """float64[4]: every series' value at t = 0 (the sum of its cosine coefficients)."""
+    """Every series' value at t = 0 (the sum of its cosine coefficients)."""
     return coefficients[:, 0, :].sum(axis=1)
 
 
@@ -172,10 +183,9 @@ def ramp_terms(gait, t):
 @kernel
 def shaped(gait, joint, series, ramp, start):
     """A joint's periodic series scaled about its mean and ramped in from ``start`` (its
-    unscaled value where the leg starts) at rest; the hip moment unscaled, ramped in from
-    nothing."""
+    unscaled value where the leg starts) at rest; a moment unscaled, ramped in from nothing."""
     g, g1, g2, g3 = series
-    if joint == HIP_MOMENT:
+    if joint >= HIP_MOMENT:
         start = 0.0
     else:
         mean = gait.coefficients[joint, 0, 0]
@@ -196,9 +206,9 @@ def shaped(gait, joint, series, ramp, start):
 
 @kernel
 def joint_reference(gait, joint, t):
-    """(q, q', q'', q''') of one joint (HIP, KNEE, ANKLE or HIP_MOMENT) at time t (s)."""
+    """(q, q', q'', q''') of one series (HIP, KNEE, ANKLE or a moment) at time t (s)."""
     if gait.kind == SIT_TO_STAND:
-        if joint == HIP_MOMENT:
+        if joint >= HIP_MOMENT:
             return 0.0, 0.0, 0.0, 0.0
         return sit_to_stand(gait.sit_angles[joint], gait.stride_time, t)
     omega = 2.0 * math.pi / gait.stride_time
@@ -226,16 +236,17 @@ def leg_references(gait, t, lag, starts):
 
 
 @kernel
-def hip_moment(gait, t, lag):
-    """The normative hip moment (N m/kg, flexion positive) at t of a leg ``lag`` s behind,
-    ramped in from nothing."""
+def joint_moment(gait, moment, t, lag):
+    """A normative moment (HIP_MOMENT, KNEE_MOMENT or ANKLE_MOMENT; N m/kg, signed as its
+    joint's angle) at t of a leg ``lag`` s behind, ramped in from nothing."""
     if gait.kind == SIT_TO_STAND:
         return 0.0
-    series = fourier(gait.coefficients, HIP_MOMENT, 2.0 * math.pi / gait.stride_time, t - lag)
-    return shaped(gait, HIP_MOMENT, series, ramp_terms(gait, t), 0.0)[0]
+    series = fourier(gait.coefficients, moment, 2.0 * math.pi / gait.stride_time, t - lag)
+    return shaped(gait, moment, series, ramp_terms(gait, t), 0.0)[0]
 
 
 def series_at(coefficients, stride_time, t):
-    """float64[4]: every series' value at time t (s) of the periodic gait, unscaled."""
+    """Every series' value at time t (s) of the periodic gait, unscaled."""
     omega = 2.0 * math.pi / stride_time
-    return np.array([fourier(coefficients, joint, omega, t)[0] for joint in range(4)])
+    series = range(coefficients.shape[0])
+    return np.array([fourier(coefficients, joint, omega, t)[0] for joint in series])

@@ -22,6 +22,7 @@ LINK_LENGTH = 0.8  # exo link length, of the thigh length
 CUFF_POSITION = 0.6  # cuff below the hip, of the thigh length
 CUFF_RADIUS = 0.08  # m for the reference subject
 THIGH_GROUP = ("thigh", "exo_link", "exo_cuff")
+SERVO_STIFFNESS = {"knee": 1e4, "ankle": 2e3}  # N m/rad: the kinematic wearer's position servos
 
 
 def _set_inertial(body, mass, com, inertia):
@@ -98,6 +99,7 @@ def scale(spec, subject, leg_mass_scale, exo, wearer, prefix=""):
 
     spec.joint(prefix + "hip").armature = exo.rotor_inertia
     for name, stiffness in (("knee", wearer.knee_stiffness), ("ankle", wearer.ankle_stiffness)):
+        stiffness = stiffness or SERVO_STIFFNESS[name]
         servo = spec.actuator(prefix + name)
         servo.gainprm[0] = stiffness
         servo.biasprm[1] = -stiffness

@@ -29,7 +29,7 @@ import mujoco
 
 from exo.controllers import registry
 from exo.core.kernel import kernel
-from exo.physics.gait import hip_moment, leg_references
+from exo.physics.gait import HIP_MOMENT, joint_moment, leg_references
 from exo.sim.references import Reference, leg_reference
 
 RUNNING, NOT_FINITE, BEYOND_ANGLE = 0, 1, 2  # loop status; the last two: diverged
@@ -61,9 +61,9 @@ WEARER_JOINT_COLUMNS = 2  # a wearer joint's angle and its reference, rad
 (
     VALVE, PRESSURE_ACT, ANGLE_SENSOR, VELOCITY_SENSOR, TORQUE_SENSOR, SERVO_QPOS, SERVO_QVEL,
     SERVO_JOINT, JOINT_CTRL, JOINT_GAIT, JOINT_LEG, JOINT_QPOS, WEARER_CTRL, WEARER_SERVO,
-    GAUGE_SENSOR, CHAMBER_ACT, CHAMBER_SERVO, CHAMBER_GAUGE, CHAMBER_SENSOR,
-) = range(19)  # fmt: skip
-VALVE_LIMIT, DISPLACEMENT, JOINT_LEAD = range(3)
+    GAUGE_SENSOR, CHAMBER_ACT, CHAMBER_SERVO, CHAMBER_GAUGE, CHAMBER_SENSOR, WEARER_MOMENT,
+) = range(20)  # fmt: skip
+VALVE_LIMIT, DISPLACEMENT, JOINT_LEAD, WEARER_GAIN = range(4)
 SERVO_ROWS = (
     VALVE, PRESSURE_ACT, ANGLE_SENSOR, VELOCITY_SENSOR, TORQUE_SENSOR, SERVO_QPOS, SERVO_QVEL,
     SERVO_JOINT,
@@ -81,7 +81,10 @@ class Layout(NamedTuple):
     SERVO_QPOS and SERVO_QVEL its joint's, SERVO_JOINT which joint of its leg it drives
     (exo.core.load.HIP, KNEE or ANKLE); a wearer joint's JOINT_CTRL, JOINT_GAIT (the same
     HIP, KNEE or ANKLE), JOINT_LEG (the leg it is on) and JOINT_QPOS; a wearer torque's
-    WEARER_CTRL and WEARER_SERVO; a logged sensor's GAUGE_SENSOR; a two-chamber servo's
+    WEARER_CTRL, WEARER_SERVO (the leg it is on) and WEARER_MOMENT (which normative moment
+    it applies: exo.physics.gait.HIP_MOMENT, KNEE_MOMENT or ANKLE_MOMENT, with
+    ``value[WEARER_GAIN, wearer]`` N m per N m/kg); a logged sensor's GAUGE_SENSOR; a
+    two-chamber servo's
     CHAMBER_ACT (the act address of P2), CHAMBER_SERVO, CHAMBER_GAUGE (the ctrl index of its
     P1 gauge, P2's the next) and CHAMBER_SENSOR (the sensordata address of P1's late
     reading, P2's the next); every servo is two-chamber or none is.
@@ -91,23 +94,23 @@ class Layout(NamedTuple):
     passes them by reference count, which costs per array.)
     """
 
-    index: object  # int64[19, width]
-    value: object  # float64[3, width]
+    index: object  # int64[20, width]
+    value: object  # float64[4, width]
     servos: int
     wearer_joints: int
     wearers: int
     gauges: int
     chambers: int
-    wearer_gain: float  # N m per N m/kg of normative moment (fraction * body mass)
     chamber_eta: float  # Omega2/Omega1 of the plant: P1 = P_L + eta*P2
     columns: int  # trace columns: 1 + servos*SERVO_WIDTH + wearer_joints*2 + gauges + 4*chambers
 
     def entries(self, row, values=False):
         """The used entries of an index row (or, with ``values``, of a value row)."""
         if values:
-            count = self.wearer_joints if row == JOINT_LEAD else self.servos
-            return self.value[row, :count]
+            counts = {JOINT_LEAD: self.wearer_joints, WEARER_GAIN: self.wearers}
+            return self.value[row, : counts.get(row, self.servos)]
         counts = {WEARER_CTRL: self.wearers, WEARER_SERVO: self.wearers,
+                  WEARER_MOMENT: self.wearers,
                   GAUGE_SENSOR: self.gauges, CHAMBER_ACT: self.chambers,
                   CHAMBER_SERVO: self.chambers, CHAMBER_GAUGE: self.chambers,
                   CHAMBER_SENSOR: self.chambers}  # fmt: skip
@@ -275,9 +278,15 @@ def run_steps(
                         last[first_joint + WEARER_JOINT_COLUMNS * joint + 1] = pose[gait_joint][0]
                 for wearer in range(layout.wearers):
                     if index[WEARER_SERVO, wearer] == servo:
-                        moment = hip_moment(gait, t, lags[servo])
-                        ctrl[index[WEARER_CTRL, wearer]] = layout.wearer_gain * moment
-                        last[servo_column(servo, WEARER_TORQUE)] = layout.wearer_gain * moment
+                        series = index[WEARER_MOMENT, wearer]
+                        moment = joint_moment(
+                            gait, series, t, lags[servo]
+                        )
+                        torque = layout.value[WEARER_GAIN, wearer] * moment
+                        ctrl[index[WEARER_CTRL, wearer]] = torque
+                        if series == HIP_MOMENT:
+                            last[servo_column(servo, WEARER_TORQUE)] = torque
+
             if to_control != 0:
                 continue
             noise = (0.0, 0.0, 0.0, 0.0, 0.0)

@@ -115,17 +115,38 @@ class ExoSettings(_Section):
 
 
 class WearerSettings(_Section):
-    """What the wearer does: knee and ankle follow the gait; an optional own hip torque."""
+    """What the wearer does: knee and ankle follow the gait, through stiff position servos
+    or as a person's joints (an impedance about the gait and the normative moments); an
+    optional own hip torque."""
 
     hip_torque_fraction: float = Field(
         0.0, ge=0, le=2, description="the wearer's hip torque as a fraction of the normative moment"
     )
-    knee_stiffness: float = Field(
-        1e4, gt=0, le=1e6, description="stiffness of the wearer's knee position control, N m/rad"
+    joints: Literal["servo", "human"] = Field(
+        "human",
+        description="treadmill: the wearer's knee and ankle: servo (stiff position servos) or "
+        "human (stiffness and damping about the gait plus the normative moments)",
     )
-    ankle_stiffness: float = Field(
-        2e3, gt=0, le=1e6, description="stiffness of the wearer's ankle position control, N m/rad"
-    )
+    knee_stiffness: float | None = Field(
+        None, gt=0, le=1e6,
+        description="stiffness of the wearer's knee about the gait, N m/rad; default: 1e4 "
+        "(servo), 8 N m/rad per kg of body mass (human)",
+    )  # fmt: skip
+    ankle_stiffness: float | None = Field(
+        None, gt=0, le=1e6,
+        description="stiffness of the wearer's ankle about the gait, N m/rad; default: 2e3 "
+        "(servo), 2.5 N m/rad per kg of body mass (human)",
+    )  # fmt: skip
+    knee_damping: float | None = Field(
+        None, ge=0, le=1e4,
+        description="treadmill: damping of the wearer's knee, N m s/rad; default: critical "
+        "(servo), 0.5 N m s/rad per kg of body mass (human)",
+    )  # fmt: skip
+    ankle_damping: float | None = Field(
+        None, ge=0, le=1e4,
+        description="treadmill: damping of the wearer's ankle, N m s/rad; default: 3x "
+        "critical (servo), 0.5 N m s/rad per kg of body mass (human)",
+    )  # fmt: skip
     body_weight_support: float = Field(
         0.3, ge=0, le=1,
         description="treadmill: the harness's upward pull, x the wearer's body weight",
@@ -133,12 +154,28 @@ class WearerSettings(_Section):
 
 
 class TreadmillSettings(_Section):
-    """The treadmill domain's belt and harness."""
+    """The treadmill domain's belt, harness and the trainer's hold on the pelvis."""
 
     speed: float | None = Field(
         None, ge=0, le=5,
-        description="belt speed, m/s; default: matched to the stance foot's (no sliding)",
+        description="belt speed, m/s; default: the gait's stance foot's mean speed, from the "
+        "swing's retraction to lift-off",
     )  # fmt: skip
+    trainer_stiffness: float = Field(
+        2e4, gt=0, le=1e7,
+        description="the trainer's spring holding the pelvis fore-aft, N/m",
+    )  # fmt: skip
+    trainer_damping: float = Field(
+        2e3, ge=0, le=1e6, description="the trainer's fore-aft damper on the pelvis, N s/m"
+    )
+    trainer_pitch_stiffness: float = Field(
+        5e3, gt=0, le=1e7,
+        description="the trainer's spring holding the pelvis upright, N m/rad",
+    )  # fmt: skip
+    trainer_pitch_damping: float = Field(
+        300.0, ge=0, le=1e6, description="the trainer's damper on the pelvis' pitch, N m s/rad"
+    )
+
     harness_stiffness: float = Field(
         0.0, ge=0, le=1e5, description="harness cable stiffness, N/m; 0 = an ideal unloading"
     )

@@ -18,6 +18,7 @@ from exo.sim.domains import parts
 from exo.sim.loop import BEYOND_ANGLE, NOT_FINITE, RUNNING, LoopConfig, LoopState
 
 CHUNK_STEPS = 5000  # steps per call into the loop: bounds the noise buffer, keeps Ctrl-C prompt
+FALLEN = max(RUNNING, NOT_FINITE, BEYOND_ANGLE) + 1  # the domain's plant fell (checked per chunk)
 WARNINGS = {
     mujoco.mjtWarning.mjWARN_INERTIA: "a body's inertia is not physical",
     mujoco.mjtWarning.mjWARN_CONTACTFULL: "the contact buffer was full",
@@ -94,7 +95,7 @@ def loop_config(scenario, model, controllers=None, the_domain=None):
     return LoopConfig(
         controllers=controllers,
         reference=domain.reference(scenario),
-        layout=parts.layout(model, domain.parts(scenario), domain.wearer_gain(scenario)),
+        layout=parts.layout(model, domain.parts(scenario)),
         timestep=scenario.timestep,
         control_every=round(scenario.controller.control_period / scenario.timestep),
         log_every=log_every(scenario),
@@ -220,6 +221,7 @@ class ClosedLoop:
         self.row = 0
         self.step = 0
         self.wall_time = 0.0
+        self.fall = None  # why the plant fell, once it has
 
     def noise(self, steps):
         """float64[steps, servos, 3] of measurement noise (angle, velocity, load pressure;
@@ -259,6 +261,9 @@ class ClosedLoop:
                 )  # fmt: skip
                 wall += time.perf_counter() - start
                 self.step += done
+                self.fall = self.domain.fallen(m, d) if status == RUNNING else None
+                if self.fall is not None:
+                    status = FALLEN
                 if progress is not None:
                     progress(done)
         self.wall_time += wall
@@ -275,6 +280,7 @@ class ClosedLoop:
             NOT_FINITE: "the state is no longer finite",
             BEYOND_ANGLE: "|servo angle| > metrics.divergence_angle = "
             f"{self.cfg.divergence_angle} rad",
+            FALLEN: self.fall,
         }
         message = (
             f"diverged at t = {self.data.time:.4f} s ({reason[status]}); the trace is kept "

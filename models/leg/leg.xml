@@ -8,8 +8,14 @@
 
   Joints (all angles in radians, positive as in clinical gait data):
     hip    thigh relative to pelvis, flexion positive        (the exoskeleton's hydraulic servo)
-    knee   shank relative to thigh, flexion positive          (the wearer: a stiff position servo)
-    ankle  foot relative to shank, dorsiflexion positive      (the wearer: a stiff position servo)
+    knee   shank relative to thigh, flexion positive          (the wearer: see below)
+    ankle  foot relative to shank, dorsiflexion positive      (the wearer: see below)
+
+  The wearer's knee and ankle follow the gait through position servos (`knee`, `ankle`): the
+  stiff servos of a kinematic wearer, or a person's joint impedance (stiffness and damping
+  about the reference, exo.physics.leg.scale sets them) with the normative joint moments as
+  feedforward through the motors `wearer_knee` and `wearer_ankle`; `wearer_hip` is the
+  wearer's own hip moment.
 
   The numbers here are those of a 1.75 m, 75 kg subject from Winter's tables (see
   exo/physics/anthropometry.py). exo.physics.leg.scale rescales every segment, mass and inertia
@@ -20,8 +26,10 @@
   The exoskeleton's link and cuff are parts of the thigh (rigid cuffs); with compliant cuffs
   exo.sim.domains.cuffs moves the link to its own hinge `exo_hip` on the pelvis, the servo and
   its angle sensors with it, and straps the cuff to the thigh. The exoskeleton's link is on
-  the leg's -y side (a right leg); the treadmill mirrors it for the left. The heel and toe capsules under the foot are its contacts on the treadmill's belt;
-  the test stand holds the foot clear of the floor and removes them.
+  the leg's -y side (a right leg); the treadmill mirrors it for the left. The sole's four
+  spheres under the foot (heel, medial and lateral forefoot, toe; class `sole`) are its
+  contacts on the treadmill's belt; the test stand holds the foot clear of the floor and
+  removes them.
 -->
 <mujoco model="leg">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
@@ -41,15 +49,14 @@
       <default class="exo">
         <geom material="exo"/>
       </default>
-      <!-- the feet's contact capsules: stiff under the ball of the foot, a damped heel pad;
-           only they collide (contype 1, against the belt's conaffinity 1) -->
-      <default class="toe">
-        <geom type="capsule" size=".02" contype="1" conaffinity="0" condim="3"
-              friction="1 0.005 0.0001" solref="0.01 1" solimp="0.9 0.95 0.001" material="sole"/>
-      </default>
-      <default class="heel">
-        <geom type="capsule" size=".02" contype="1" conaffinity="0" condim="3"
-              friction="1 0.005 0.0001" solref="0.03 2" solimp="0.9 0.95 0.001" material="sole"/>
+      <!-- the sole's contact spheres: a heel pad and shoe midsole whose force rises from zero
+           with penetration (solimp: impedance from ~0 to 0.95 over 12 mm, power 2; docs/
+           physics.md, the treadmill's feet); priority 1 over the belt, so these parameters are
+           the contact's; only they collide (contype 1, against the belt's conaffinity 1) -->
+      <default class="sole">
+        <geom type="sphere" size=".02" contype="1" conaffinity="0" condim="3" priority="1"
+              friction="0.8 0.005 0.0001" solref="0.08 1" solimp="0.001 0.95 0.03 0.5 2"
+              material="sole"/>
       </default>
       <default class="wearer_servo">
         <position dampratio="1" inheritrange="1"/>
@@ -89,8 +96,10 @@
             <joint name="ankle" axis="0 -1 0" range="-0.524 0.524"/>
             <inertial pos="0.1286 0 -0.0341" mass="1.088" diaginertia="0.01736 0.01736 0.0015"/>
             <geom name="foot" class="human" type="box" size=".133 .045 .034" pos=".08 0 -.034"/>
-            <geom name="heel" class="heel" fromto="-.03 -.035 -.0483 -.03 .035 -.0483"/>
-            <geom name="toe" class="toe" fromto=".17 -.04 -.0483 .17 .04 -.0483"/>
+            <geom name="heel" class="sole" size=".025" pos="-.03 0 -.0433"/>
+            <geom name="forefoot_medial" class="sole" pos=".15 .03 -.0483"/>
+            <geom name="forefoot_lateral" class="sole" pos=".13 -.03 -.0483"/>
+            <geom name="toe" class="sole" size=".015" pos=".19 .015 -.0533"/>
           </body>
         </body>
       </body>
@@ -101,9 +110,12 @@
     <!-- the exoskeleton's rotary hydraulic servo: activation P_L (Pa), force Omega1*R*P_L -->
     <general name="hip" joint="hip" dyntype="user" gaintype="fixed" gainprm="1.44e-5"
              biastype="none" ctrlrange="-10 10" actrange="-1.02e7 5e6"/>
-    <!-- the wearer: knee and ankle follow the gait through stiff position servos -->
+    <!-- the wearer: knee and ankle follow the gait through position servos, stiff or human -->
     <position name="knee" class="wearer_servo" joint="knee" kp="10000"/>
     <position name="ankle" class="wearer_servo" joint="ankle" kp="2000"/>
+    <!-- the human wearer's normative knee and ankle moments (N m, as the angles) -->
+    <motor name="wearer_knee" joint="knee" ctrlrange="-300 300"/>
+    <motor name="wearer_ankle" joint="ankle" ctrlrange="-300 300"/>
     <!-- the wearer's own hip torque (N m, flexion positive), a disturbance to the exo -->
     <motor name="wearer_hip" joint="hip" ctrlrange="-300 300"/>
   </actuator>

@@ -65,12 +65,9 @@ class Domain:
         load_model = scenario.controller.load_model
         return tuple(nominal_load(model, s, load_model) for s in self.parts(scenario).servos)
 
-    def wearer_gain(self, scenario):
-        """The wearer's own torque per normative moment, N m per N m/kg; 0 where the
-        domain has no wearer torque."""
-        if not self.parts(scenario).wearers:
-            return 0.0
-        return scenario.wearer.hip_torque_fraction * scenario.subject.mass
+    def fallen(self, model, data):
+        """Why the plant has fallen (one line), or None; by default it cannot fall."""
+        return None
 
     def place(self, model, data):
         """Place the plant at rest; by default it hangs where its joints put it."""

@@ -36,7 +36,8 @@ def model_parts(scenario):
     """The Parts the loop drives: the hip's servo, the knee and ankle, the wearer's torque."""
     wearers = ()
     if scenario.wearer.hip_torque_fraction > 0:
-        wearers = (parts.WearerTorque(f"{LEG_PREFIX}wearer_hip", 0),)
+        gain = scenario.wearer.hip_torque_fraction * scenario.subject.mass
+        wearers = (parts.WearerTorque(f"{LEG_PREFIX}wearer_hip", 0, gain),)
     the_parts = parts.Parts(servos=(HIP,), wearer_joints=WEARER_JOINTS, wearers=wearers)
     return cuffs.model_parts(the_parts, scenario.cuffs)
 
@@ -53,7 +54,7 @@ def stand_spec(timestep):
 
 def _leg_spec(scenario, leg_mass_scale, exo, hydraulics):
     spec = stand_spec(scenario.timestep)
-    for sole in ("heel", "toe"):  # the stand holds the foot clear of the floor
+    for sole in parts.SOLES:  # the stand holds the foot clear of the floor
         spec.delete(spec.geom(LEG_PREFIX + sole))
     leg.scale(spec, scenario.subject, leg_mass_scale, exo, scenario.wearer, LEG_PREFIX)
     cuffs.strap(spec, HIP, scenario.cuffs)

@@ -13,11 +13,12 @@ import mujoco
 import numpy as np
 
 from exo.core.load import HIP
-from exo.physics import actuator
+from exo.physics import actuator, gait
 from exo.sim import loop
 
 INTERPOLATION = {"zoh": 0, "linear": 1, "cubic": 2}
 LEG = "leg/leg.xml"  # the one leg, in the exoskeleton, of every model with a wearer
+SOLES = ("heel", "forefoot_medial", "forefoot_lateral", "toe")  # the leg's contact spheres
 
 
 class Servo(NamedTuple):
@@ -35,7 +36,8 @@ class Servo(NamedTuple):
 
 
 class WearerJoint(NamedTuple):
-    """A wearer's joint that follows the periodic reference through a position servo."""
+    """A wearer's joint that follows the periodic reference through a position servo (an
+    impedance about the reference: its stiffness and damping)."""
 
     actuator: str
     joint: str
@@ -46,10 +48,13 @@ class WearerJoint(NamedTuple):
 
 
 class WearerTorque(NamedTuple):
-    """The wearer's own hip torque (the normative moment): a motor on a servo's joint."""
+    """The wearer's own torque on a joint of a servo's leg: a motor whose torque is a
+    normative moment times ``gain``."""
 
     actuator: str
-    servo: int  # index into Parts.servos
+    servo: int  # index into Parts.servos: the leg it is on
+    gain: float  # N m per N m/kg of normative moment (the mass it acts for, kg)
+    moment: int = gait.HIP_MOMENT  # exo.physics.gait.HIP_MOMENT, KNEE_MOMENT or ANKLE_MOMENT
 
 
 class Panel(NamedTuple):
@@ -195,8 +200,8 @@ def joint_lead(model, position):
     return -position.biasprm[2] / position.gainprm[0] + 0.5 * model.opt.timestep
 
 
-def layout(model, parts, wearer_gain):
-    """The loop's Layout of a compiled model; ``wearer_gain`` in N m per N m/kg."""
+def layout(model, parts):
+    """The loop's Layout of a compiled model."""
     servos = parts.servos
     valves = [model.actuator(servo.actuator) for servo in servos]
     joints = [model.actuator(joint.actuator) for joint in parts.wearer_joints]
@@ -227,6 +232,7 @@ def layout(model, parts, wearer_gain):
         loop.JOINT_QPOS: [model.joint(joint.joint).qposadr[0] for joint in parts.wearer_joints],
         loop.WEARER_CTRL: [model.actuator(wearer.actuator).id for wearer in parts.wearers],
         loop.WEARER_SERVO: [wearer.servo for wearer in parts.wearers],
+        loop.WEARER_MOMENT: [wearer.moment for wearer in parts.wearers],
         loop.GAUGE_SENSOR: [model.sensor(g.sensor).adr[0] + g.component for g in parts.gauges],
         loop.CHAMBER_ACT: [valves[s].actadr[0] + valves[s].actnum[0] - 2 for s in chambered],
         loop.CHAMBER_SERVO: chambered,
@@ -237,6 +243,7 @@ def layout(model, parts, wearer_gain):
         loop.VALVE_LIMIT: [valve.ctrlrange[1] for valve in valves],
         loop.DISPLACEMENT: [valve.gainprm[0] for valve in valves],
         loop.JOINT_LEAD: [joint_lead(model, joint) for joint in joints],
+        loop.WEARER_GAIN: [wearer.gain for wearer in parts.wearers],
     }
     width = max(1, *(len(entries) for entries in rows.values()))
     index = np.zeros((len(rows), width), dtype=np.int64)
@@ -254,7 +261,6 @@ def layout(model, parts, wearer_gain):
         wearers=len(parts.wearers),
         gauges=len(parts.gauges),
         chambers=len(chambered),
-        wearer_gain=float(wearer_gain),
         chamber_eta=float(model.actuator_user[valves[0].id, actuator.ETA]),
         columns=columns + len(parts.gauges) + 4 * len(chambered),
     )

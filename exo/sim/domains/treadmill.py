@@ -43,6 +43,7 @@ SECTIONS = (
 )  # fmt: skip
 PLANT_READS = ("reference",)  # the belt's speed is matched to the gait's
 SIDES = (("left_", "_left"), ("right_", "_right"))
+TRAINER = ("pelvis_fore_aft", "pelvis_pitch")  # the trainer's springs' joints and actuators
 HIPS = tuple(parts.leg_servo(p, s) for p, s in SIDES)
 WEARER_JOINTS = tuple(
     parts.WearerJoint(f"{p}{joint}", f"{p}{joint}", gait_joint, joint, side, s)
@@ -58,13 +59,27 @@ GAUGES = (
     parts.Gauge("pelvis_height", "pelvis_height", "m", 2, joint="pelvis"),
     parts.Gauge("left_heel_velocity", "heel_velocity_x_left", "m/s", 0, "left"),
     parts.Gauge("right_heel_velocity", "heel_velocity_x_right", "m/s", 0, "right"),
+    parts.Gauge("pelvis_fore_aft", "pelvis_fore_aft", "m", joint="pelvis_fore_aft"),
+    parts.Gauge("pelvis_pitch", "pelvis_pitch", "rad", joint="pelvis_pitch"),
+    parts.Gauge("trainer_force", "trainer_force", "N"),  # fore-aft, on the pelvis
+    parts.Gauge("trainer_moment", "trainer_moment", "N m"),  # pitch, on the pelvis
 )
 REFERENCE_HEIGHT = 1.75  # m, the subject the MJCF is drawn for
 HIP_HALF_WIDTH = 0.09  # m for the reference subject
-SOLE_RADIUS = 0.02  # m, the heel and toe capsules
-HEEL_X, TOE_X = -0.03, 0.17  # m ahead of the ankle for the reference subject
-STANCE_WINDOW = (0.03, 0.61)  # of the stride: the foot flat enough to carry weight
-SWING_WINDOW = (0.68, 0.92)  # of the stride: the swing, clear of lift-off and landing
+# the sole's contact spheres: (m ahead of the ankle, m towards the midline, radius m) for the
+# reference subject, their lowest points on the sole's plane (models/leg/leg.xml)
+SOLE_POINTS = {
+    "heel": (-0.03, 0.0, 0.025), "forefoot_medial": (0.15, 0.03, 0.02),
+    "forefoot_lateral": (0.13, -0.03, 0.02), "toe": (0.19, 0.015, 0.015),
+}  # fmt: skip
+HUMAN_STIFFNESS = {"knee": 8.0, "ankle": 2.5}  # N m/rad per kg: stance quasi-stiffness
+HUMAN_DAMPING = {"knee": 0.5, "ankle": 0.5}  # N m s/rad per kg
+HUMAN_MOMENTS = (("knee", gait.KNEE_MOMENT), ("ankle", gait.ANKLE_MOMENT))
+# of the stride: the sole moves with the belt, from the swing's retraction before heel strike
+# (phase 0) to the foot's lift-off
+STANCE_WINDOW = (-0.01, 0.61)
+SWING_WINDOW = (0.68, 0.95)  # of the stride: the swing, clear of lift-off and landing
+
 CLEARANCE = 0.01  # m: the least the swinging sole passes over the belt
 PHASES = 1000  # samples of the stride for the corrections
 HARMONICS = 2 * gait.HARMONICS  # of the corrected gait: a correction is local to its phases
@@ -77,6 +92,7 @@ LIFT_STEP = 1e-4  # rad, for the sole's height per knee and ankle angle
 ANKLE_DAMPING_RATIO = 3.0  # of the wearer's ankle servos: at 1 the ankle bounces the pelvis
 RIGHT_EXO_RGBA = [0.1, 0.22, 0.4, 1.0]  # the left's is the leg's own: models/common/materials.xml
 CONTACT_NETFORCE = 3  # a contact sensor's intprm[1] for reduce="netforce"
+STOP_MARGIN = 1e-3  # m or rad: a pelvis joint this close to its range's end is on the stop
 GAIT_LOADS = (  # (metric, exo.sim.walk_analysis.summary's figure): the scored stances' loads
     ("first_hump_bw", "first_hump"),
     ("valley_bw", "valley"),
@@ -95,12 +111,41 @@ GAIT_LOADS = (  # (metric, exo.sim.walk_analysis.summary's figure): the scored s
 
 
 def model_parts(scenario):
-    """Both hips' servos, both legs' knees and ankles, the wearer's torques, the gauges."""
-    wearers = ()
-    if scenario.wearer.hip_torque_fraction > 0:
-        wearers = tuple(parts.WearerTorque(f"{p}wearer_hip", s) for s, (p, _) in enumerate(SIDES))
-    walker = parts.Parts(servos=HIPS, wearer_joints=WEARER_JOINTS, wearers=wearers, gauges=GAUGES)
+    """Both hips' servos, both legs' knees and ankles, the wearer's torques (a human
+    wearer's knee and ankle moments, scaled to the weight the feet carry; the own hip
+    moment), the gauges."""
+    wearer, mass = scenario.wearer, scenario.subject.mass
+    wearers = []
+    for s, (p, _) in enumerate(SIDES):
+        if wearer.joints == "human":
+            carried = (1 - wearer.body_weight_support) * mass
+            wearers += [parts.WearerTorque(f"{p}wearer_{name}", s, carried, moment)
+                        for name, moment in HUMAN_MOMENTS]  # fmt: skip
+        if wearer.hip_torque_fraction > 0:
+            wearers.append(
+                parts.WearerTorque(f"{p}wearer_hip", s, wearer.hip_torque_fraction * mass)
+            )
+    walker = parts.Parts(
+        servos=HIPS, wearer_joints=WEARER_JOINTS, wearers=tuple(wearers), gauges=GAUGES
+    )
     return cuffs.model_parts(walker, scenario.cuffs)
+
+
+def _wearer_joints(spec, wearer, mass, prefix):
+    """The wearer's knee and ankle servos: stiff ones (their damping ratio, or the set
+    damping), or a person's stiffness and damping about the gait."""
+    for name in ("knee", "ankle"):
+        servo = spec.actuator(f"{prefix}{name}")
+        stiffness = getattr(wearer, f"{name}_stiffness")
+        damping = getattr(wearer, f"{name}_damping")
+        if wearer.joints == "human":
+            stiffness = stiffness or HUMAN_STIFFNESS[name] * mass
+            damping = HUMAN_DAMPING[name] * mass if damping is None else damping
+            servo.gainprm[0], servo.biasprm[1] = stiffness, -stiffness
+        elif name == "ankle" and damping is None:
+            servo.biasprm[2] = ANKLE_DAMPING_RATIO
+        if damping is not None:
+            servo.biasprm[2] = -damping  # kv itself, not a damping ratio
 
 
 def body_weight(subject):
@@ -131,16 +176,15 @@ def _walker_spec(scenario, leg_mass_scale, exo):
             spec.material(f"{prefix}exo").rgba = RIGHT_EXO_RGBA
             spec.geom(f"{prefix}exo_cuff").rgba[:3] = RIGHT_EXO_RGBA[:3]
             spec.geom(f"{prefix}exo_housing").material = f"{prefix}exo"
-        spec.actuator(f"{prefix}ankle").biasprm[2] = ANKLE_DAMPING_RATIO
         segments = leg.scale(spec, subject, leg_mass_scale, exo, scenario.wearer, prefix)
         cuffs.strap(spec, HIPS[hip], scenario.cuffs)
-        height = segments.ankle_height - SOLE_RADIUS * k
-        for name, x in (("heel", HEEL_X), ("toe", TOE_X)):
-            capsule = spec.geom(f"{prefix}{name}")
-            half = 0.5 * abs(capsule.fromto[4] - capsule.fromto[1])
-            capsule.fromto = [x * k, -half, -height, x * k, half, -height]
-            capsule.size[0] = SOLE_RADIUS * k
-        heel = [HEEL_X * k, 0.0, -height - SOLE_RADIUS * k]  # the heel capsule's lowest point
+        _wearer_joints(spec, scenario.wearer, subject.mass, prefix)
+        for name, (x, y, radius) in SOLE_POINTS.items():
+            sphere = spec.geom(f"{prefix}{name}")
+            sphere.pos = [x * k, -side * y * k, (radius - segments.ankle_height / k) * k]
+            sphere.size[0] = radius * k
+        heel_x, heel_y, _ = SOLE_POINTS["heel"]  # the heel sphere's lowest point
+        heel = [heel_x * k, -side * heel_y * k, -segments.ankle_height]
         spec.body(f"{prefix}foot").add_site(name=f"{prefix}heel_point", pos=heel)
         spec.add_sensor(  # its velocity in the world frame (m/s): x fore-aft, as a heel marker's
             name=f"{prefix}heel_velocity", type=mujoco.mjtSensor.mjSENS_FRAMELINVEL,
@@ -157,6 +201,12 @@ def _walker_spec(scenario, leg_mass_scale, exo):
     pelvis = spec.body("pelvis")
     pelvis.pos = [0.0, 0.0, leg.hip_height(subject)]
     pelvis.mass = trunk_mass(subject)
+    settings = scenario.treadmill
+    for name, stiffness, damping in (
+        (TRAINER[0], settings.trainer_stiffness, settings.trainer_damping),
+        (TRAINER[1], settings.trainer_pitch_stiffness, settings.trainer_pitch_damping),
+    ):
+        spec.actuator(name).biasprm = [0.0, -stiffness, -damping] + [0.0] * 7
     return spec
 
 
@@ -203,7 +253,7 @@ class _Foot:
         self.joints = [
             self.model.joint(f"{prefix}{n}").qposadr[0] for n in ("hip", "knee", "ankle")
         ]
-        self.soles = [self.model.geom(f"{prefix}{name}").id for name in ("heel", "toe")]
+        self.soles = [self.model.geom(f"{prefix}{name}").id for name in parts.SOLES]
         self.hip = self.model.body(f"{prefix}thigh").id
 
     def pose(self, angles):
@@ -270,12 +320,16 @@ def _correction(scenario):
         hip, knee, ankle = references.leg_reference(periodic, 0, HIP, past_ramp + phase)
         normative[i] = hip[0], knee[0], ankle[0]
     foot = _Foot(scenario)
-    window = (phases >= STANCE_WINDOW[0]) & (phases <= STANCE_WINDOW[1])
+    start, end = STANCE_WINDOW
+    window = (phases - start) % 1.0 <= end - start
+    order = np.roll(np.arange(PHASES), -round(start * PHASES))  # phases from the window's start
     swing = (phases >= SWING_WINDOW[0]) & (phases <= SWING_WINDOW[1])
     other = (np.arange(PHASES) + PHASES // 2) % PHASES  # the other leg, half a stride on
     speed, drop, _, _ = _measure(foot, normative)
     slip = np.zeros(PHASES)  # the stance foot's lead over a belt at its mean speed, m
-    slip[window] = np.cumsum(speed[window] - speed[window].mean()) / PHASES
+    held = order[window[order]]  # the window's phases in their order
+    slip[held] = np.cumsum(speed[held] - speed[held].mean()) / PHASES
+
     hip = _smooth(np.where(window, -slip / drop, 0.0))
     knee, ankle = np.zeros(PHASES), np.zeros(PHASES)
     for _ in range(ITERATIONS):
@@ -283,6 +337,7 @@ def _correction(scenario):
         speed, _, height, lift = _measure(foot, angles)
         clearance = height - height[other]  # the swing sole over the stance sole, m
         short = np.where(swing, np.maximum(CLEARANCE - clearance, 0.0), 0.0)
+
         if short.max() < CLEARANCE_TOLERANCE:
             break
         share = lift / (lift**2).sum(axis=1, keepdims=True)  # the least knee and ankle motion
@@ -348,7 +403,8 @@ def place(model, data):
     """Set the pelvis down so that the lowest heel or toe just touches the belt."""
     cuffs.place(model, data)
     mujoco.mj_kinematics(model, data)
-    soles = [model.geom(f"{p}{name}").id for p, _ in SIDES for name in ("heel", "toe")]
+    soles = [model.geom(f"{p}{name}").id for p, _ in SIDES for name in parts.SOLES]
+
     lowest = min(data.geom_xpos[g, 2] - model.geom_size[g, 0] for g in soles)
     data.qpos[model.joint("pelvis").qposadr[0]] -= lowest
 
@@ -405,6 +461,21 @@ def scores(rollout, scenario, scored):
     return result | cuffs.scores(rollout, scored)
 
 
+def fallen(model, data):
+    """Why the walker has fallen, or None: its pelvis on a stop of the trainer's guide, or an
+    ankle below the belt's surface (the foot through the belt)."""
+    for name in ("pelvis", *TRAINER):
+        joint = model.joint(name)
+        q = data.qpos[joint.qposadr[0]]
+        low, high = joint.range
+        if min(q - low, high - q) < STOP_MARGIN:
+            return f"the walker fell: the pelvis is on the stop of joint '{name}' ({q:.3f})"
+    for prefix, _ in SIDES:
+        if data.xpos[model.body(f"{prefix}foot").id, 2] < 0.0:
+            return f"the walker fell: its {prefix}foot went through the belt"
+    return None
+
+
 def pose_offsets(model):
     """The pelvis guide's value per logged pelvis height: the height it has at 0, m."""
     return {"pelvis": float(model.body("pelvis").pos[2])}
@@ -442,6 +513,9 @@ class Treadmill(Domain):
 
     def pose_offsets(self, model):
         return pose_offsets(model)
+
+    def fallen(self, model, data):
+        return fallen(model, data)
 
 
 DOMAIN = Treadmill()

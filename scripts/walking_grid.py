@@ -1,0 +1,143 @@
+"""The treadmill walker's loads against a person's, across support, subject and stride.
+
+Runs ``treadmill-walk`` (the belt at the domain's default) at its own conditions and at the
+corners of the issue's range one key at a time: body-weight support 0 and 0.5, a 1.55 m
+50 kg and a 1.95 m 100 kg subject, strides of 1.0 and 1.3 s; each walk is ``--strides``
+strides, the whole strides after the first three measured at the trace's own rate (no
+averaging). Prints a Markdown table: each foot's vertical reaction (first hump, valley,
+second hump, peak, the least from 5 to 40 % of stance, all in carried weights), the loading
+rate (BW/s), the braking and propulsive peaks (BW), stance and flight (of the stride), the
+touches of a swinging foot (contacts shorter than a tenth of the stride), the
+stance hip moment (N m/kg), the weight carried over whole strides (of the weight less the
+support), the mean trainer force (N) and the hips' RMS error (deg); then the targets.
+
+Usage: python scripts/walking_grid.py [--strides N] [--set KEY=VALUE ...]
+"""
+
+import argparse
+import math
+
+import numpy as np
+
+from exo.sim import batch, scenario
+from exo.sim.domains import treadmill
+from exo.tools import tables
+
+SETTLED = 3  # strides before the measurement
+BLIP = 0.1  # of the stride: a shorter contact is a touch of a swinging foot, not a stance
+CONDITIONS = {
+    "treadmill-walk": [],
+    "support 0": ["wearer.body_weight_support=0"],
+    "support 0.5": ["wearer.body_weight_support=0.5"],
+    "1.55 m, 50 kg": ["subject.height=1.55", "subject.mass=50"],
+    "1.95 m, 100 kg": ["subject.height=1.95", "subject.mass=100"],
+    "stride 1.0 s": ["reference.stride_time=1.0"],
+    "stride 1.3 s": ["reference.stride_time=1.3"],
+}
+TARGETS = (
+    "targets: humps >= 1.08 x the valley, peak <= 1.35, >= 0.25 from 5 to 40 % of stance, "
+    "<= 25 BW/s, braking >= -0.3 BW, stance 0.55 to 0.67, flight <= 0.01, hip <= 1.4 N m/kg, "
+    "carried 1 +- 0.03, RMS <= 0.5 deg"
+)
+
+
+def stances(loaded):
+    """(first, past the last) rows of every stance of one foot that begins and ends."""
+    starts = np.flatnonzero(loaded[1:] & ~loaded[:-1]) + 1
+    ends = np.flatnonzero(~loaded[1:] & loaded[:-1]) + 1
+    return [(a, ends[ends > a][0]) for a in starts if (ends > a).any()]
+
+
+def walk_loads(the_scenario, rollout):
+    """The row of the table for one rollout (a dict), measured over its settled strides."""
+    t = rollout.column("t")
+    rate = 1.0 / (t[1] - t[0])
+    stride = the_scenario.reference.stride_time
+    strides = math.floor(t[-1] / stride + 1e-9)
+    rows = (t >= SETTLED * stride) & (t < strides * stride)
+    mass = the_scenario.subject.mass
+    weight = mass * 9.80665
+    carried = (1 - the_scenario.wearer.body_weight_support) * weight
+    vertical, loaded, shapes, blips = {}, {}, [], 0
+    for _, suffix in treadmill.SIDES:
+        force = rollout.column(f"grf{suffix}")
+        fore_aft = rollout.column(f"grf_x{suffix}")
+        vertical[suffix] = force
+        loaded[suffix] = force > treadmill.STANCE_FORCE
+        for first, last in stances(loaded[suffix]):
+            if t[first] < SETTLED * stride or t[last] >= strides * stride:
+                continue
+            if t[last] - t[first] < BLIP * stride:
+                blips += 1
+                continue
+            shape = force[first:last] / carried
+            half = len(shape) // 2
+            peaks = (int(np.argmax(shape[:half])), half + int(np.argmax(shape[half:])))
+            shapes.append((
+                shape[peaks[0]], shape[peaks[0] : peaks[1] + 1].min(), shape[peaks[1]],
+                shape.max(), shape[int(0.05 * len(shape)) : int(0.4 * len(shape))].min(),
+                np.diff(force[first:last]).max() * rate / weight,
+                fore_aft[first:last].min() / weight, fore_aft[first:last].max() / weight,
+            ))  # fmt: skip
+    shapes = np.array(shapes)
+    hip_moment = 0.0
+    phase = (t[rows] / stride) % 1.0
+    for leg, (_, suffix) in enumerate(treadmill.SIDES):
+        torque = rollout.column(f"hip_torque{suffix}") + rollout.column(f"wearer_torque{suffix}")
+        in_stance = ((phase - 0.5 * leg) % 1.0) < 0.6
+        hip_moment = max(hip_moment, np.abs(torque[rows][in_stance]).max() / mass)
+    left, right = (loaded[suffix][rows] for _, suffix in treadmill.SIDES)
+    errors = [rollout.column(f"theta{s}")[rows] - rollout.column(f"theta_ref{s}")[rows]
+              for _, s in treadmill.SIDES]  # fmt: skip
+    return {
+        "humps": "{:.2f} / {:.2f} / {:.2f}".format(*shapes[:, :3].mean(axis=0)),
+        "hump/valley": np.minimum(shapes[:, 0], shapes[:, 2]).min() / shapes[:, 1].max(),
+        "peak": shapes[:, 3].max(),
+        "least 5-40 %": shapes[:, 4].min(),
+        "BW/s": shapes[:, 5].max(),
+        "braking": shapes[:, 6].min(),
+        "propulsive": shapes[:, 7].max(),
+        "stance": f"{left.mean():.2f} / {right.mean():.2f}",
+        "flight": np.mean(~left & ~right),
+        "touches": blips,
+        "hip N m/kg": hip_moment,
+        "carried": sum(vertical.values())[rows].mean() / carried,
+        "trainer N": rollout.column("trainer_force")[rows].mean(),
+        "RMS deg": math.degrees(math.sqrt(np.mean(np.square(errors)))),
+        "belt m/s": treadmill.belt_speed(the_scenario),
+    }
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--strides", type=int, default=7, help="strides per walk")
+    parser.add_argument("--set", action="append", default=[], help="KEY=VALUE for every walk")
+    parser.add_argument("--out", default="runs/walking_grid", help="folder for figures.md")
+    args = parser.parse_args()
+    scenarios = []
+    for assignments in CONDITIONS.values():
+        base = scenario.load("treadmill-walk", [*assignments, *args.set])
+        duration = args.strides * base.reference.stride_time
+        scenarios.append(scenario.load(
+            "treadmill-walk", [*assignments, *args.set, f"duration={duration}",
+                               f"metrics.start={SETTLED * base.reference.stride_time}"],
+        ))  # fmt: skip
+    results = batch.run_batch(scenarios, keep_rollouts=True)
+    header, lines = None, []
+    for name, result in zip(CONDITIONS, results, strict=True):
+        rollout = result.rollout
+        if rollout is None or rollout.diverged:
+            lines.append([name, f"{result.status}: {rollout.message if rollout else result.error}"])
+            continue
+        row = walk_loads(result.scenario, rollout)
+        header = header or ["condition", *row]
+        lines.append([name, *(f"{v:.2f}" if isinstance(v, float) else str(v)
+                              for v in row.values())])  # fmt: skip
+    width = len(header) if header else 2
+    lines = [line + [""] * (width - len(line)) for line in lines]
+    tables.write_figures(args.out, {"walking_grid.loads": tables.markdown(lines, header)})
+    print(f"\n{TARGETS}")
+
+
+if __name__ == "__main__":
+    main()
