@@ -26,6 +26,7 @@ from exo.core.settings import Settings
 OPTIMAL_GAIN_DELAY_PRODUCT = 0.37  # L1*D near 1/e gives the fastest non-oscillating error decay
 MIN_DELAY_FOR_GAIN = 0.01  # s: the default gain at delay 0 is 0.37/0.01 = 37 1/s
 STABILITY_LIMIT = math.pi / 2  # L1*D beyond this: the estimate's error grows
+MAX_LOAD_BANDWIDTH = 2000.0  # rad/s: p*h stays below 0.2 at the 1e-4 s control period
 
 
 class ObserverSettings(Settings):
@@ -46,6 +47,11 @@ class ObserverSettings(Settings):
     delay_ratio: float = Field(
         1.0, ge=0, le=3, description="the delay the observer assumes, x the sensor delay"
     )
+    load_bandwidth: float = Field(
+        0.0, ge=0, le=MAX_LOAD_BANDWIDTH,
+        description="the load observer's triple pole, rad/s: the torque the load model lacks "
+        "estimated from the prompt pressure (needs sensor.pressure_delay = 0); 0 = off",
+    )  # fmt: skip
 
     def derive(self, sensor_delay, warn):
         """Fill the gain and the delays left empty from the sensor delay (s); returns the
@@ -82,13 +88,17 @@ class ObserverGains(NamedTuple):
     delay_1: float  # D1, s
     delay_2: float  # D2, s
     timestep: float  # s, the observer's integration step (the control period)
+    load_bandwidth: float = 0.0  # rad/s, the load observer's triple pole; 0 = off
 
 
 def observer_gains(settings, timestep):
     """ObserverGains of derived ObserverSettings at the control period ``timestep`` (s)."""
     delay_1, delay_2 = settings.delays
     gain_angle, gain_velocity, gain_pressure = settings.gain
-    return ObserverGains(gain_angle, gain_velocity, gain_pressure, delay_1, delay_2, timestep)
+    return ObserverGains(
+        gain_angle, gain_velocity, gain_pressure, delay_1, delay_2, timestep,
+        settings.load_bandwidth,
+    )  # fmt: skip
 
 
 def default_gain(delay, gain_delay_product=OPTIMAL_GAIN_DELAY_PRODUCT):
@@ -102,11 +112,12 @@ def history_length(gains):
 
 
 def new_state(gains, angle=0.0, velocity=0.0, pressure=0.0):
-    """(estimate, history, cursor) arrays, at rest at the given state with a full history."""
+    """(estimate, history, cursor, load) arrays, at rest at the given state with a full
+    history and no missing load torque."""
     estimate = np.array([angle, velocity, pressure], dtype=np.float64)
     history = np.full(history_length(gains), angle, dtype=np.float64)
     cursor = np.zeros(2, dtype=np.int64)
-    return estimate, history, cursor
+    return estimate, history, cursor, np.zeros(1, dtype=np.float64)
 
 
 @kernel
@@ -168,19 +179,40 @@ def rotor_step(estimate, model, gains, pressure, inertia, load_torque, innovatio
 
 
 @kernel
+def load_observer_gains(model, inertia, bandwidth):
+    """(l_p 1/s, l_w rad/(Pa s^2), l_d N m/(Pa s)): the pressure innovation's gains on the
+    estimated pressure, velocity and missing load torque that put the three error poles of
+    the servo linearised at a closed valve at -``bandwidth`` (rad/s), for the load's
+    inertia (kg m^2) at the estimate (``docs/physics.md`` §12). An open valve adds its
+    orifice's slope to the leakage's and slows the missing torque's estimate."""
+    phi1 = model.damping / inertia
+    phi2 = model.displacement / inertia
+    p = bandwidth
+    leak = model.psi2
+    gain_pressure = 3.0 * p - leak - phi1
+    gain_velocity = phi2 - (3.0 * p * p - (leak + gain_pressure) * phi1) / model.psi1
+    gain_load = p * p * p * inertia / model.psi1
+    return gain_pressure, gain_velocity, gain_load
+
+
+@kernel
 def observer_step(
     estimate,
     history,
     cursor,
+    load,
     measured_angle,
+    measured_pressure,
     valve_current,
     inertia,
     load_torque,
     model,
     gains,
 ):
-    """Advance the estimate by one step with the applied valve current (V) and the late
-    angle measurement (rad).
+    """Advance the estimate by one step with the applied valve current (V), the late
+    angle measurement (rad) and, with a load observer, the prompt load pressure (Pa), which
+    corrects the pressure, the velocity and ``load[0]``, the torque (N m) the load model
+    lacks, added to ``load_torque``.
 
     Semi-implicit Euler as the plant is integrated: the pressure first, its orifice flow
     implicit (:func:`exo.core.servo_model.orifice_step`), the velocity from the new
@@ -191,12 +223,17 @@ def observer_step(
     velocity = estimate[1]
     pressure = estimate[2]
     innovation = measured_angle - seen_angle(history, cursor, gains)
-    explicit = pressure + h * (
-        -model.psi1 * velocity - model.psi2 * pressure + gains.gain_pressure * innovation
-    )
+    rate = -model.psi1 * velocity - model.psi2 * pressure + gains.gain_pressure * innovation
+    if gains.load_bandwidth > 0.0:
+        gain_p, gain_w, gain_d = load_observer_gains(model, inertia, gains.load_bandwidth)
+        missing = measured_pressure - pressure
+        rate += gain_p * missing
+        estimate[1] = velocity + h * gain_w * missing
+        load[0] += h * gain_d * missing
+    explicit = pressure + h * rate
     sign = 1.0 if valve_current >= 0.0 else -1.0
     opening = h * model.flow_gain * abs(valve_current)
     pressure = orifice_step(explicit, opening, model.supply_pressure, sign)
     pressure = min(max(pressure, model.min_pressure), model.supply_pressure)
-    rotor_step(estimate, model, gains, pressure, inertia, load_torque, innovation, h)
+    rotor_step(estimate, model, gains, pressure, inertia, load_torque + load[0], innovation, h)
     record_angle(history, cursor, estimate[0])

@@ -39,11 +39,13 @@ class ObserverSmcGains(NamedTuple):
 
 class ObserverState(NamedTuple):
     """The observer's estimate (angle rad, velocity rad/s, pressure Pa), the ring of past
-    angle estimates and its cursor, and what the stride learning has learnt."""
+    angle estimates and its cursor, the load observer's missing torque, and what the stride
+    learning has learnt."""
 
     estimate: object  # float64[3]
     history: object  # float64[n]
     cursor: object  # int64[2]: samples recorded, the newest one's slot
+    load: object  # float64[1]: the load observer's estimate of the torque the model lacks, N m
     learning: object  # float64[n]: the stride learning's state (exo.controllers.learning)
     chambers: object  # ChamberState: the chamber pressures' estimate (exo.controllers.chambers)
 
@@ -79,7 +81,8 @@ def step(gains, state, t, measured, reference, pose):
     observer advanced with its current, and the learning given the late angle."""
     estimate = state.estimate
     inertia, load_torque, load_rate = joint_load(gains.load, estimate[0], estimate[1], pose)
-    resisting = resisting_torque(gains.servo, estimate[1], load_torque)
+    believed = resisting_torque(gains.servo, estimate[1], load_torque)
+    resisting = believed + state.load[0]  # the load observer's missing torque (0 without)
     resisting_rate = load_rate
     v, v1, v2, v3 = learning.correction(gains.learning, state.learning, t)
     theta_hat = estimate[0]
@@ -101,11 +104,11 @@ def step(gains, state, t, measured, reference, pose):
             gains.servo, gains.sliding_mode,
         )  # fmt: skip
         observer_step(
-            estimate, state.history, state.cursor, measured[0], current, inertia, resisting,
-            gains.servo, gains.observer,
+            estimate, state.history, state.cursor, state.load, measured[0], measured[2],
+            current, inertia, believed, gains.servo, gains.observer,
         )  # fmt: skip
     learning.learn(gains.learning, state.learning, t, measured[0], reference[0])
-    return current, theta_hat, load_torque
+    return current, theta_hat, load_torque + state.load[0]
 
 
 CONTROLLER = Controller(

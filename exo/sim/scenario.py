@@ -88,6 +88,11 @@ class SensorSettings(_Section):
     """The measurements the controller sees arrive ``delay`` seconds late."""
 
     delay: float = Field(0.5, ge=0, le=10, description="transport delay of the measurements, s")
+    pressure_delay: float | None = Field(
+        None, ge=0, le=10,
+        description="transport delay of the pressure transducers, s (0: read at the valve, "
+        "beside the controller); default: sensor.delay",
+    )  # fmt: skip
     interp: Literal["zoh", "linear", "cubic"] = Field(
         "linear", description="interpolation of the delay buffer"
     )
@@ -313,6 +318,26 @@ class MetricsSettings(_Section):
     )
 
 
+LOAD_OBSERVER_DELAY = 0.1  # pressure delay x bandwidth beyond this: the load observer rings
+
+
+def _load_observable(scenario):
+    """Refuse a load observer without a prompt pressure or on a two-chamber belief."""
+    bandwidth = scenario.controller.observer.load_bandwidth
+    lag = scenario.sensor.pressure_delay
+    if lag * bandwidth > LOAD_OBSERVER_DELAY:
+        raise ValueError(
+            f"controller.observer.load_bandwidth = {bandwidth:g} rad/s needs a prompt pressure: "
+            f"sensor.pressure_delay x bandwidth at most {LOAD_OBSERVER_DELAY} (here {lag:g} s; "
+            "set sensor.pressure_delay = 0)"
+        )
+    if scenario.nominal_hydraulics().servo_model != "load-pressure":
+        raise ValueError(
+            "controller.observer.load_bandwidth applies to a load-pressure servo model only "
+            "(the controller believes two-chamber)"
+        )
+
+
 class Scenario(_Section):
     """A complete scenario; see the module docstring."""
 
@@ -366,6 +391,13 @@ class Scenario(_Section):
                 f"sensor.delay = {self.sensor.delay} s is shorter than one physics step "
                 f"(timestep = {self.timestep} s): use 0 or at least {self.timestep} s"
             )
+        if self.sensor.pressure_delay is None:
+            fill(self.sensor, "sensor", "pressure_delay", self.sensor.delay)
+        if 0 < self.sensor.pressure_delay < self.timestep * (1 - 1e-9):
+            raise ValueError(
+                f"sensor.pressure_delay = {self.sensor.pressure_delay} s is shorter than one "
+                f"physics step (timestep = {self.timestep} s): use 0 or at least {self.timestep} s"
+            )
         nominal = controller.nominal
         for name in ("inertia", "leg_mass_scale"):
             if getattr(nominal, name) is None:
@@ -405,6 +437,8 @@ class Scenario(_Section):
                     f"controller.learning.kind = {learning.kind}: the "
                     f"reference ({reference.kind}) is not periodic; learning falls back to none"
                 )
+        if "observer" in sections and controller.observer.load_bandwidth > 0:
+            _load_observable(self)
         if reference.kind == "chirp" and reference.sweep_time == 0:
             fill(reference, "reference", "sweep_time", self.duration)
         if "current" in sections and controller.current.sweep_time == 0:

@@ -152,18 +152,22 @@ def add_chamber_gauges(spec, servo):
 
 
 def delay_sensors(spec, parts, sensor):
-    """Give every servo's sensors the transport delay (SensorSettings) as native MuJoCo
-    delays, the ring buffer sized from it; a two-chamber servo gets its two chamber
-    pressure transducers (:func:`add_chamber_gauges`)."""
+    """Give every servo's sensors the transport delays (SensorSettings: the angle's and
+    velocity's, the pressure transducers') as native MuJoCo delays, the ring buffers sized
+    from them; a two-chamber servo gets its two chamber pressure transducers
+    (:func:`add_chamber_gauges`)."""
     for servo in parts.servos:
-        names = (servo.angle_sensor, servo.velocity_sensor, servo.torque_sensor)
+        delays = {servo.angle_sensor: sensor.delay, servo.velocity_sensor: sensor.delay}
+        pressures = (servo.torque_sensor,)
         if spec.actuator(servo.actuator).userdata[actuator.MODEL] == actuator.TWO_CHAMBER:
             add_chamber_gauges(spec, servo)
-            names += chamber_gauges(servo)[1]
-        for name in names:
+            pressures += chamber_gauges(servo)[1]
+        pressure_delay = sensor.delay if sensor.pressure_delay is None else sensor.pressure_delay
+        delays |= dict.fromkeys(pressures, pressure_delay)
+        for name, delay in delays.items():
             delayed = spec.sensor(name)
-            delayed.nsample = history_samples(sensor.delay, spec.option.timestep)
-            delayed.delay = float(sensor.delay)
+            delayed.nsample = history_samples(delay, spec.option.timestep)
+            delayed.delay = float(delay)
             delayed.interp = INTERPOLATION[sensor.interp]
 
 
