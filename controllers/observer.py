@@ -117,7 +117,7 @@ def new_state(gains, angle=0.0, velocity=0.0, pressure=0.0):
     estimate = np.array([angle, velocity, pressure], dtype=np.float64)
     history = np.full(history_length(gains), angle, dtype=np.float64)
     cursor = np.zeros(2, dtype=np.int64)
-    return estimate, history, cursor, np.zeros(1, dtype=np.float64)
+    return estimate, history, cursor, np.zeros(2, dtype=np.float64)
 
 
 @kernel
@@ -211,8 +211,8 @@ def observer_step(
 ):
     """Advance the estimate by one step with the applied valve current (V), the late
     angle measurement (rad) and, with a load observer, the prompt load pressure (Pa), which
-    corrects the pressure, the velocity and ``load[0]``, the torque (N m) the load model
-    lacks, added to ``load_torque``.
+    corrects the pressure, the velocity and ``load``: the torque (N m) the load model lacks,
+    added to ``load_torque``, and its rate (N m/s), which the SMC takes with the model's.
 
     Semi-implicit Euler as the plant is integrated: the pressure first, its orifice flow
     implicit (:func:`exo.core.servo_model.orifice_step`), the velocity from the new
@@ -229,7 +229,8 @@ def observer_step(
         missing = measured_pressure - pressure
         rate += gain_p * missing
         estimate[1] = velocity + h * gain_w * missing
-        load[0] += h * gain_d * missing
+        load[1] = gain_d * missing
+        load[0] += h * load[1]
     explicit = pressure + h * rate
     sign = 1.0 if valve_current >= 0.0 else -1.0
     opening = h * model.flow_gain * abs(valve_current)

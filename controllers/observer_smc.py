@@ -45,7 +45,7 @@ class ObserverState(NamedTuple):
     estimate: object  # float64[3]
     history: object  # float64[n]
     cursor: object  # int64[2]: samples recorded, the newest one's slot
-    load: object  # float64[1]: the load observer's estimate of the torque the model lacks, N m
+    load: object  # float64[2]: the load observer's torque the model lacks (N m), its rate (N m/s)
     learning: object  # float64[n]: the stride learning's state (exo.controllers.learning)
     chambers: object  # ChamberState: the chamber pressures' estimate (exo.controllers.chambers)
 
@@ -83,7 +83,7 @@ def step(gains, state, t, measured, reference, pose):
     inertia, load_torque, load_rate = joint_load(gains.load, estimate[0], estimate[1], pose)
     believed = resisting_torque(gains.servo, estimate[1], load_torque)
     resisting = believed + state.load[0]  # the load observer's missing torque (0 without)
-    resisting_rate = load_rate
+    resisting_rate = load_rate + state.load[1]
     v, v1, v2, v3 = learning.correction(gains.learning, state.learning, t)
     theta_hat = estimate[0]
     if gains.servo.chambers.two_chamber:

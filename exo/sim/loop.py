@@ -279,9 +279,7 @@ def run_steps(
                 for wearer in range(layout.wearers):
                     if index[WEARER_SERVO, wearer] == servo:
                         series = index[WEARER_MOMENT, wearer]
-                        moment = joint_moment(
-                            gait, series, t, lags[servo]
-                        )
+                        moment = joint_moment(gait, series, t, lags[servo])
                         torque = layout.value[WEARER_GAIN, wearer] * moment
                         ctrl[index[WEARER_CTRL, wearer]] = torque
                         if series == HIP_MOMENT:
