@@ -1,15 +1,14 @@
 """Walking on the treadmill against the measurement delay: the README's treadmill tables.
 
-For the delays 0, 0.5, 1.0 and 1.5 s, runs ``treadmill-walk`` (fourteen strides, the last
-four scored) with its own controller (the SMC, fed the measurements as they arrive: at
-delay 0 the scenario itself), and with the observer-SMC with and without the load model
-and with stride learning (the scenario's sliding surface in each). Prints, as Markdown
-tables, each row's RMS / max hip error (both hips together), the stance fractions, the
-peak vertical ground reaction and the mean one against the weight the harness leaves to
-the feet; writes the table as CSV and the learning's RMS error stride by stride as a
-figure. Then the belt's speed: the mean fore-aft ground reaction (what the trainer's guide
-holds) and the errors of the SMC at delay 0 and of the observer-SMC at 0.5 s, from 1.28
-m/s to past the kinematic match.
+For the angle's delays 0, 0.5, 1.0 and 1.5 s, runs ``treadmill-walk`` (fourteen strides,
+the last four scored; the pressure read promptly at the valve in every row) with the SMC fed
+the measurements as they arrive, and with the observer-SMC: the paper's observer, with the
+load observer, and with the load observer and stride learning (the scenario itself at
+0.5 s); the scenario's sliding surface in each. Prints, as Markdown tables, each row's
+RMS / max hip error (both hips together), each hip's, and the stance fractions; writes the
+table as CSV and the learning's RMS error stride by stride as a figure. Then the belt's
+speed: the mean fore-aft ground reaction (what the trainer's springs hold) and the errors of
+the SMC at delay 0 and of the scenario's controller at 0.5 s, about the domain's default.
 
 Usage: python scripts/treadmill_study.py [--out DIR] [--figure PNG] [--set KEY=VALUE ...]
 """
@@ -24,15 +23,17 @@ from exo.sim.domains import treadmill
 from exo.tools import plots, tables
 
 DELAYS = (0.0, 0.5, 1.0, 1.5)
-OBSERVER = ["controller.kind=observer-smc"]
-LEARNING = "observer-smc, stride learning"
+NO_LEARNING = "controller.learning.kind=none"
+PAPER = "observer-smc, the paper's observer"
+LOAD = "observer-smc, load observer"
+LEARNING = "observer-smc, load observer, stride learning"
 CASES = {
-    "smc on the measurements": [],
-    "observer-smc, load model": OBSERVER,
-    "observer-smc, fixed J": [*OBSERVER, "controller.load_model=none"],
-    LEARNING: [*OBSERVER, "controller.learning.kind=stride"],
+    "smc on the measurements": ["controller.kind=smc"],
+    PAPER: ["controller.observer.load_bandwidth=0", NO_LEARNING],
+    LOAD: [NO_LEARNING],
+    LEARNING: [],
 }
-SPEEDS = (1.28, 1.30, 1.32, 1.36)  # m/s, with the kinematic match added
+SPEED_STEPS = (-0.04, -0.02, 0.02, 0.04)  # m/s about the domain's default belt
 COLUMNS = (
     "case", "delay_s", "rms_error_deg", "max_error_deg", "rms_error_deg_left",
     "rms_error_deg_right", "stance_fraction_left", "stance_fraction_right", "peak_grf_n",
@@ -79,7 +80,7 @@ def main():
         if result.error:
             raise SystemExit(f"{case}, delay {delay} s: {result.error}")
         rows.append({"case": case, "delay_s": delay, **result.metrics})
-        if case in ("observer-smc, load model", LEARNING) and delay > 0:
+        if case in (LOAD, LEARNING) and delay > 0:
             label = f"{'learning' if case == LEARNING else 'no learning'}, delay {delay} s"
             values = stride_rms(result.rollout, stride)
             strides[label] = (list(range(1, len(values) + 1)), values)
@@ -105,17 +106,16 @@ def main():
     tables.write_table(rows, COLUMNS, out)
     print(f"wrote {out}")
     plots.plot_error_vs(
-        strides, figure_path, "treadmill-walk, observer-SMC: RMS error of both hips per stride",
+        strides, figure_path, "treadmill-walk, load observer: RMS error per stride",
         x_label="stride",
         y_label="RMS hip error (deg)",
     )  # fmt: skip
     print(f"wrote {figure_path}")
 
-    raw = scenario.load_raw("treadmill-walk")
-    del raw["treadmill"]["speed"]
-    matched = treadmill.belt_speed(scenario.validate(raw))  # the domain's default belt
-    speeds = sorted({*SPEEDS, round(matched, 4)})
-    conditions = {"smc, delay 0": [], "observer-smc, delay 0.5 s": [*OBSERVER, "sensor.delay=0.5"]}
+    matched = treadmill.belt_speed(scenario.load("treadmill-walk", args.assignments))
+    speeds = sorted(round(matched + step, 4) for step in (0.0, *SPEED_STEPS))
+    conditions = {"smc, delay 0": [*CASES["smc on the measurements"], "sensor.delay=0"],
+                  "the scenario's (observer-smc, 0.5 s)": []}  # fmt: skip
     belt = [
         scenario.load("treadmill-walk", [*args.assignments, *settings, f"treadmill.speed={v}"])
         for settings in conditions.values()
@@ -129,8 +129,8 @@ def main():
             forces = (tables.fixed(m["mean_fore_aft_grf_n"]) for m in measured)
             lines.append(["mean fore-aft GRF, N", *forces])
         lines.append([f"RMS deg: {name}", *(tables.sig(m["rms_error_deg"]) for m in measured)])
-    header = ["belt (m/s)", *(f"{v:.4g}" + (" (kinematic match)" if v == round(matched, 4)
-                                             else "") for v in speeds)]  # fmt: skip
+    header = ["belt (m/s)", *(f"{v:.4g}" + (" (default)" if v == round(matched, 4) else "")
+                              for v in speeds)]  # fmt: skip
     figures["treadmill_study.belt"] = tables.markdown(lines, header)
     tables.write_figures(args.out, figures)
 

@@ -2,7 +2,8 @@
 
 Runs ``treadmill-walk`` (the belt at the domain's default) at its own conditions and at the
 corners of the issue's range one key at a time: body-weight support 0 and 0.5, a 1.55 m
-50 kg and a 1.95 m 100 kg subject, strides of 1.0 and 1.3 s; each walk is ``--strides``
+50 kg and a 1.95 m 100 kg subject (also on a 25 MPa supply: the scenario's 12.5 MPa is
+sized for its 75 kg subject), strides of 1.0 and 1.3 s; each walk is ``--strides``
 strides, the whole strides after the first three measured at the trace's own rate (no
 averaging). Prints a Markdown table: each foot's vertical reaction (first hump, valley,
 second hump, peak, the least from 5 to 40 % of stance, all in carried weights), the loading
@@ -31,6 +32,11 @@ CONDITIONS = {
     "support 0.5": ["wearer.body_weight_support=0.5"],
     "1.55 m, 50 kg": ["subject.height=1.55", "subject.mass=50"],
     "1.95 m, 100 kg": ["subject.height=1.95", "subject.mass=100"],
+    "1.95 m, 100 kg, 25 MPa": [
+        "subject.height=1.95",
+        "subject.mass=100",
+        "plant.hydraulics.supply_pressure=25e6",
+    ],  # fmt: skip
     "stride 1.0 s": ["reference.stride_time=1.0"],
     "stride 1.3 s": ["reference.stride_time=1.3"],
 }
