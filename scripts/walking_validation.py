@@ -54,6 +54,8 @@ ROWS = (
     ("double_support_fraction", "double support", "% of stride", 100, 1,
      "about 20 to 24 (normative data: 31)"),
     ("flight_fraction", "flight (both feet off)", "% of stride", 100, 1, "0"),
+    ("touches_per_stride", "a swinging foot's touches of the belt (under 0.1 s)", "per stride",
+     1, 2, "0"),
     ("heel_speed", "heel over the belt at strike", "m/s", 1, 2, "near 0"),
     ("heel_slip", "heel slip after strike", "mm", 1000, 1, "2 to 13 (McGorry)"),
     ("hip_moment_peak", "stance hip moment, peak", "N m/kg", 1, 2, "normative:hip_moment_peak"),

@@ -114,6 +114,28 @@ def test_a_bounce_after_strike_stays_one_stance_and_shows_as_unloading():
     assert all(load.early_stance_min == 0.0 for load in loads)
 
 
+def test_a_swinging_foot_touching_the_belt_is_a_touch_not_a_stance():
+    """A 4 ms, 30 N scuff 0.13 s before each left strike (beyond the bounce's join) leaves
+    the stances, their humps and the strides as without it, and is counted as a touch."""
+    plain = walk()
+    columns = walk()
+    t = columns["t"]
+    phase = np.mod(t - 0.1, STRIDE)
+    scuff = (phase > STRIDE - 0.13) & (phase < STRIDE - 0.126)
+    columns["grf_left"] = np.where(scuff, 30.0, columns["grf_left"])
+    assert len(walk_analysis.touches(t, columns["grf_left"])) == 4
+    assert walk_analysis.stances(t, columns["grf_left"]) == walk_analysis.stances(
+        t, plain["grf_left"]
+    )
+    with_scuffs = walk_analysis.summary(columns, MASS, start=0.5)
+    without = walk_analysis.summary(plain, MASS, start=0.5)
+    assert with_scuffs["touches"] == 4 and without["touches"] == 0
+    foot_strides = 2 * (t[-1] - 0.5) / STRIDE  # both feet's strides from the start
+    assert with_scuffs["touches_per_stride"] == pytest.approx(4 / foot_strides)
+    for name in ("first_hump", "valley", "stance_fraction", "loading_rate"):
+        assert with_scuffs[name] == pytest.approx(without[name], rel=1e-9)
+
+
 def test_the_heel_slip_is_the_integral_of_its_speed_over_the_belt():
     v0, tau = 0.3, 0.05  # m/s, s
     columns = walk(heel=lambda phase: v0 * np.exp(-phase / tau))

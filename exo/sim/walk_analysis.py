@@ -1,7 +1,8 @@
 """Gait loads of a walking rollout, as a gait lab measures them (``docs/physics.md`` §14).
 
 From a trace's columns alone (no MuJoCo): each foot's stance phases where its vertical
-ground reaction exceeds :data:`CONTACT_FORCE` (a force plate's contact threshold); per
+ground reaction exceeds :data:`CONTACT_FORCE` (a force plate's contact threshold) for at
+least :data:`SHORTEST_STANCE` (a shorter contact is a touch of the swinging foot); per
 stance the vertical reaction's first hump, mid-stance valley and second hump, the loading
 rate at the trace's own rate, the fore-aft braking and propulsive peaks, the heel's speed
 over the belt at strike and its slip, and the hip moment's peak; per stride the stance,
@@ -33,6 +34,7 @@ RISE = (0.2, 0.8)  # of the first hump: the loading rate's 20-80 % rise
 NORMATIVE_STANCE = 0.655  # of the stride: the normative data's stance (its FootOff, 65.5 %)
 HEEL_AT_REST = 0.05  # m/s over the belt: the heel has stopped sliding
 SHORTEST_SWING = 0.1  # s: a foot off the belt for less is bouncing within one stance
+SHORTEST_STANCE = 0.1  # s: a contact shorter is a swinging foot's touch, not a stance
 
 
 class Stance(NamedTuple):
@@ -78,12 +80,12 @@ class Stride(NamedTuple):
     hip_peak_power: float  # W/kg, the largest |power|
 
 
-def stances(t, force, threshold=CONTACT_FORCE, shortest_swing=SHORTEST_SWING):
-    """The complete stance phases of one foot's vertical reaction (N) at times ``t`` (s):
-    runs of rows above ``threshold`` that neither start at the first row nor reach the
-    last, a run that follows the previous one within ``shortest_swing`` (s) joined to it
-    (a foot that bounces off the belt after strike: :class:`StanceLoads` shows the gap
-    as ``early_stance_min``)."""
+def contacts(t, force, threshold=CONTACT_FORCE, shortest_swing=SHORTEST_SWING):
+    """Every complete contact of one foot's vertical reaction (N) at times ``t`` (s): runs
+    of rows above ``threshold`` that neither start at the first row nor reach the last, a
+    run that follows the previous one within ``shortest_swing`` (s) joined to it (a foot
+    that bounces off the belt after strike: :class:`StanceLoads` shows the gap as
+    ``early_stance_min``)."""
     contact = np.asarray(force) > threshold
     edges = np.diff(contact.astype(np.int8))
     strikes = np.flatnonzero(edges == 1) + 1
@@ -100,6 +102,20 @@ def stances(t, force, threshold=CONTACT_FORCE, shortest_swing=SHORTEST_SWING):
         else:
             runs.append(Stance(int(strike), int(later[0])))
     return runs
+
+
+def stances(t, force, threshold=CONTACT_FORCE, shortest_swing=SHORTEST_SWING):
+    """The complete stance phases of one foot (:func:`contacts` lasting at least
+    :data:`SHORTEST_STANCE`); the shorter ones are :func:`touches`."""
+    runs = contacts(t, force, threshold, shortest_swing)
+    return [run for run in runs if t[run.off] - t[run.strike] >= SHORTEST_STANCE]
+
+
+def touches(t, force, threshold=CONTACT_FORCE, shortest_swing=SHORTEST_SWING):
+    """The :func:`contacts` shorter than :data:`SHORTEST_STANCE`: a swinging foot that
+    touches the belt (a scuff), which a gait lab does not count as a stance."""
+    runs = contacts(t, force, threshold, shortest_swing)
+    return [run for run in runs if t[run.off] - t[run.strike] < SHORTEST_STANCE]
 
 
 def humps(force):
@@ -269,7 +285,9 @@ def summary(columns, body_mass, belt_speed=0.0, start=0.0, threshold=CONTACT_FOR
     of every :class:`StanceLoads` and :class:`Stride` figure, for each side (``name_left``,
     ``name_right``) and both together (``name``); ``peak`` and ``loading_rate`` also as
     the largest of any stance (``peak_max``, ``loading_rate_max``) and ``early_stance_min``
-    as the least (``early_stance_min_min``). None where no stance or column gives it."""
+    as the least (``early_stance_min_min``); ``touches``, how many contacts of either foot
+    were too short to be a stance, and ``touches_per_stride`` per foot's stride
+    (over the rows from ``start``). None where no stance or column gives it."""
     loads = stance_loads(columns, body_mass, belt_speed, start, threshold)
     cycles = strides(columns, body_mass, start, threshold)
     result = {}
@@ -284,6 +302,14 @@ def summary(columns, body_mass, belt_speed=0.0, start=0.0, threshold=CONTACT_FOR
         result[f"{name}_{pick.__name__}"] = float(pick(values)) if values else None
     result["stances"] = len(loads)
     result["strides"] = len(cycles)
+    t = _column(columns, "t")
+    result["touches"] = sum(
+        int(t[touch.strike] >= start)
+        for side in SIDES
+        for touch in touches(t, _column(columns, f"grf{side}"), threshold)
+    )
+    foot_strides = 2 * (t[-1] - start) / np.mean([c.duration for c in cycles]) if cycles else 0
+    result["touches_per_stride"] = result["touches"] / foot_strides if cycles else None
     return result
 
 

@@ -80,7 +80,7 @@ HUMAN_MOMENTS = (("knee", gait.KNEE_MOMENT), ("ankle", gait.ANKLE_MOMENT))
 STANCE_WINDOW = (-0.01, 0.61)
 SWING_WINDOW = (0.68, 0.95)  # of the stride: the swing, clear of lift-off and landing
 
-CLEARANCE = 0.01  # m: the least the swinging sole passes over the belt
+CLEARANCE = 0.02  # m: the least the swinging sole passes over the belt
 PHASES = 1000  # samples of the stride for the corrections
 HARMONICS = 2 * gait.HARMONICS  # of the corrected gait: a correction is local to its phases
 SMOOTHING = 0.015  # of the stride: the corrections' corners smoothed (Gaussian sigma)
