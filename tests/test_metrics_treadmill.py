@@ -18,7 +18,7 @@ from exo.sim.domains import treadmill
 
 @pytest.fixture(scope="module")
 def short_walk():
-    the_scenario = scenario.load("treadmill-walk", ["duration=3.3", "metrics.start=1.1"])
+    the_scenario = scenario.load("treadmill-walk", ["duration=3.3", "metrics.start=1.0"])
     return the_scenario, simulation.simulate(the_scenario)
 
 
@@ -53,13 +53,13 @@ def test_the_gait_load_metrics_are_the_analysis_of_the_scored_stances(short_walk
     result = metrics.compute(rollout, the_scenario)
     loads = walk_analysis.stance_loads(
         walk_analysis.from_rollout(rollout), the_scenario.subject.mass,
-        treadmill.belt_speed(the_scenario), start=1.1,
+        treadmill.belt_speed(the_scenario), start=the_scenario.metrics.start,
     )  # fmt: skip
     assert len(loads) >= 3
     assert result["peak_grf_bw"] == pytest.approx(max(load.peak for load in loads))
     assert result["first_hump_bw"] == pytest.approx(np.mean([load.first_hump for load in loads]))
     weight = the_scenario.subject.mass * walk_analysis.GRAVITY
-    scored = rollout.column("t") >= 1.1
+    scored = rollout.column("t") >= the_scenario.metrics.start
     peak = max(rollout.column(f"grf{s}")[scored].max() for _, s in treadmill.SIDES)
     assert result["peak_grf_bw"] <= peak / weight + 1e-12  # a stance's peak is the trace's
     assert math.isfinite(result["heel_slip_m"]) and result["heel_slip_m"] >= 0

@@ -293,7 +293,10 @@ def test_a_belief_the_plant_cannot_have_is_refused_in_one_line(assignments, mess
 
 @pytest.mark.parametrize("name", ["hip-gait", "treadmill-walk"])
 def test_the_trace_declares_each_servos_chamber_columns_where_the_loop_writes_them(name):
-    the_scenario = scenario.load(name, [TWO_CHAMBER, "duration=0.05"])
+    # the load observer works on a load-pressure belief only (treadmill-walk runs one)
+    the_scenario = scenario.load(
+        name, [TWO_CHAMBER, "duration=0.05", "controller.observer.load_bandwidth=0"]
+    )
     domain = plant.domain(the_scenario)
     layout = domain.trace(the_scenario)
     compiled = parts.layout(plant.plant_model(the_scenario), domain.parts(the_scenario))
@@ -306,7 +309,7 @@ def test_the_trace_declares_each_servos_chamber_columns_where_the_loop_writes_th
             assert layout.units[layout.columns.index(column)] == "Pa"
         p1, p2 = rollout.column(chamber.pressure_1), rollout.column(chamber.pressure_2)
         np.testing.assert_allclose(p1 - eta * p2, rollout.column(servo.pressure), atol=1e-3)
-        if the_scenario.sensor.delay > 0:  # late transducers read the null the plant starts
+        if the_scenario.sensor.pressure_delay > 0:  # late transducers read the null it starts
             # from (from row 1: row 0, as pressure_measured's, precedes the first reading)
             late = rollout.column(chamber.measured_1), rollout.column(chamber.measured_2)
             assert late[0][1] == pytest.approx(p1[0]) and late[1][1] == pytest.approx(p2[0])
