@@ -15,6 +15,7 @@ import signal
 import subprocess
 import sys
 import time
+import types
 
 import numpy as np
 import pytest
@@ -369,3 +370,22 @@ def test_a_plot_the_disk_cannot_hold_exits_4_naming_it_and_keeps_the_run(tmp_pat
     assert listing(out) == RUN_FILES
     assert hidden(out) == []
     assert (out / "trace.csv").read_text() == (measured / "trace.csv").read_text()
+
+
+def test_a_ctrl_c_that_python_could_not_raise_is_raised_again():
+    """A KeyboardInterrupt in a callback numba's compiler makes through ctypes is
+    'unraisable': Python prints it as ignored and runs on. exo's hook signals it again, so
+    that it is raised where Python runs on, not lost."""
+    from exo.tools import cli
+
+    ignored = types.SimpleNamespace(
+        exc_type=KeyboardInterrupt, exc_value=KeyboardInterrupt(), exc_traceback=None,
+        err_msg=None, object=None,
+    )  # fmt: skip
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            cli._unraisable(ignored)
+            sum(range(1000))  # Python runs on: the interrupt is raised here
+    finally:
+        signal.signal(signal.SIGINT, previous)

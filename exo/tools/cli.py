@@ -40,6 +40,17 @@ def _terminate(number, frame):
     raise Terminated()
 
 
+def _unraisable(unraisable):
+    """A Ctrl-C or SIGTERM that lands where Python cannot raise it (a callback that numba's
+    compiler calls through ctypes): signalled again, so that it is raised as soon as Python
+    runs on, instead of printed as an ignored exception and lost."""
+    if isinstance(unraisable.exc_value, KeyboardInterrupt):
+        terminated = isinstance(unraisable.exc_value, Terminated)
+        signal.raise_signal(signal.SIGTERM if terminated else signal.SIGINT)
+        return
+    sys.__unraisablehook__(unraisable)
+
+
 def interrupted(error, kept):
     """Say what an interrupted command kept; returns its exit code."""
     print(f"exo: {'terminated' if isinstance(error, Terminated) else 'interrupted'}; {kept}",
@@ -682,6 +693,7 @@ def build_parser():
 def main(argv=None):
     signal.signal(signal.SIGINT, signal.default_int_handler)  # Ctrl-C: KeyboardInterrupt
     signal.signal(signal.SIGTERM, _terminate)
+    sys.unraisablehook = _unraisable
     args = build_parser().parse_args(argv)
     try:
         from exo.sim import simulation
