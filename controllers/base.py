@@ -32,6 +32,7 @@ class Nominal(NamedTuple):
     control_period: float  # s
     delay: float  # s, the transport delay of the measurements
     stride_time: float = 0.0  # s, the reference's stride (0: not periodic)
+    stride_lag: float = 0.0  # s, this joint's gait behind the reference's (a walker's right leg)
 
 
 @dataclasses.dataclass(frozen=True)

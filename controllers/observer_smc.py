@@ -60,7 +60,11 @@ def gains(settings, nominal):
         sliding_mode=sliding_mode_gains(settings.smc, nominal.servo),
         observer=observer_gains,
         learning=learning.learning_gains(
-            settings.learning, nominal.stride_time, believed_delay, nominal.control_period
+            settings.learning,
+            nominal.stride_time,
+            believed_delay,
+            nominal.control_period,
+            nominal.stride_lag,
         ),
     )
 

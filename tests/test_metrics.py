@@ -116,3 +116,13 @@ def test_a_null_leakage_out_of_range_exits_2_with_one_line(tmp_path, value, word
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and "'plant.hydraulics.null_leakage'" in lines[0]
     assert words in lines[0] and "m^3/s" in lines[0] and "Traceback" not in result.stderr
+
+
+def test_each_whole_stride_of_a_joint_s_own_strides_gives_its_rms_error():
+    """An error of k mrad through stride k (strides of 1 s beginning 0.5 s after each whole
+    second: a walker's right leg) gives k mrad per whole stride; the partial strides at the
+    ends are left out."""
+    t = np.arange(0.0, 4.0, 1e-3)
+    error = np.floor(t - 0.5) * 1e-3
+    values = metrics.stride_rms_deg(t, error, 1.0, 0.5)
+    np.testing.assert_allclose(values, np.degrees([0.0, 1e-3, 2e-3]), atol=1e-12)

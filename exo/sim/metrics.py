@@ -5,6 +5,7 @@ import math
 import numpy as np
 
 from exo.sim import plant
+from exo.sim.references import PERIODIC_KINDS
 
 SETTLING_BAND = 0.02  # settled: within 2 % of the step amplitude
 LIMIT_BAND = 0.02  # "at its limit": within 2 % of the pressure or valve range
@@ -51,6 +52,18 @@ def hydraulic_energy(rollout, hydraulics, scored):
         supplied += np.trapezoid(hydraulics.supply_pressure * flow, t)
         delivered += np.trapezoid(np.maximum(power, 0.0), t)
     return float(supplied), float(delivered)
+
+
+def stride_rms_deg(t, error, stride_time, lag):
+    """RMS of ``error`` (rad) over each whole stride of ``stride_time`` (s) that begins
+    ``lag`` (s) after a multiple of it (a joint's own strides), in deg, from the first."""
+    first = math.ceil(-lag / stride_time - 1e-9)
+    last = math.floor((t[-1] - lag) / stride_time + 1e-9) - 1 if t.size else first - 1
+    values = []
+    for k in range(first, last + 1):
+        rows = (t >= k * stride_time + lag) & (t < (k + 1) * stride_time + lag)
+        values.append(math.degrees(math.sqrt(np.mean(error[rows] ** 2))))
+    return values
 
 
 def compute(rollout, scenario, the_domain=None):
@@ -108,7 +121,16 @@ def compute(rollout, scenario, the_domain=None):
             servo_peak = np.max(np.abs(error)) if samples else math.nan
             result[f"rms_error_deg{servo.key_suffix}"] = _finite_or_none(math.degrees(servo_rms))
             result[f"max_error_deg{servo.key_suffix}"] = _finite_or_none(math.degrees(servo_peak))
-    result.update((the_domain or plant.domain(scenario)).scores(rollout, scenario, scored))
+    the_domain = the_domain or plant.domain(scenario)
+    if scenario.reference.kind in PERIODIC_KINDS:  # each stride's RMS error, deg, every servo's
+        lags = plant.stride_lags(scenario, the_domain)
+        whole = each("angle") - each("reference")
+        for servo, error, lag in zip(servos, whole, lags, strict=True):
+            suffix = servo.key_suffix if len(servos) > 1 else ""
+            result[f"stride_rms_error_deg{suffix}"] = stride_rms_deg(
+                t, error, scenario.reference.stride_time, lag
+            )
+    result.update(the_domain.scores(rollout, scenario, scored))
     result.update({
         "diverged": bool(rollout.diverged),
         "simulated_time_s": float(rollout.steps * scenario.timestep),

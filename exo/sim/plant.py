@@ -60,6 +60,7 @@ def nominal(scenario, the_domain=None):
     loads = _nominal_loads(the_domain, json.dumps(tree, sort_keys=True))
     servo = scenario.nominal_hydraulics().servo_coefficients()
     periodic = scenario.reference.kind in PERIODIC_KINDS
+    lags = stride_lags(scenario, the_domain)
     return tuple(
         Nominal(
             servo=servo,
@@ -67,6 +68,13 @@ def nominal(scenario, the_domain=None):
             control_period=scenario.controller.control_period,
             delay=scenario.sensor.delay,
             stride_time=scenario.reference.stride_time if periodic else 0.0,
+            stride_lag=lag,
         )  # fmt: skip
-        for load in loads
+        for load, lag in zip(loads, lags, strict=True)
     )
+
+
+def stride_lags(scenario, the_domain=None):
+    """Each servo's gait behind the reference's, s (a walker's right leg half a stride)."""
+    the_domain = the_domain or domain(scenario)
+    return tuple(float(lag) for lag in the_domain.reference(scenario).lags)
