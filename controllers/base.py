@@ -33,6 +33,7 @@ class Nominal(NamedTuple):
     delay: float  # s, the transport delay of the measurements
     stride_time: float = 0.0  # s, the reference's stride (0: not periodic)
     stride_lag: float = 0.0  # s, this joint's gait behind the reference's (a walker's right leg)
+    pressure_delay: float | None = None  # s, the pressure transducers' own; None: ``delay``
 
 
 @dataclasses.dataclass(frozen=True)

@@ -8,8 +8,14 @@ as :func:`exo.controllers.observer.observer_step` does. Two late corrections act
 - the angle's innovation on the angle (L1), the velocity (L2) and the load pressure
   P_L = P1 - eta*P2 (L3), this last along (1, -eta)/(1 + eta^2), which leaves the
   pressures' sum m = eta*P1 + P2 alone;
-- the chamber transducers' innovation of m, with the gain L1, along (eta, 1)/(1 + eta^2),
-  which leaves P_L alone. The angle sees P_L but never m, which sets the valve's flow gains.
+- the chamber transducers' innovation of m (against the estimate of the transducers' own
+  delay ago), with the gain L1, along (eta, 1)/(1 + eta^2), which leaves P_L alone. The
+  angle sees P_L but never m, which sets the valve's flow gains;
+- with a load observer (``controller.observer.load_bandwidth``) and prompt transducers,
+  their innovation of P_L along (1, -eta)/(1 + eta^2), on the velocity and on the torque the
+  load model lacks, with the load-pressure observer's gains
+  (:func:`exo.controllers.observer.load_observer_gains`, its psi1 and psi2 the two-chamber
+  servo's load-pressure equivalents).
 
 The SMC's surface asks for a rate of P_L (:func:`exo.controllers.smc.sliding_mode_flow`);
 :func:`chamber_valve_current` inverts the direction-dependent flow map for the current that
@@ -23,7 +29,14 @@ from typing import NamedTuple
 
 import numpy as np
 
-from exo.controllers.observer import history_length, record_angle, rotor_step, seen_angle
+from exo.controllers.observer import (
+    history_length,
+    load_observer_gains,
+    past_angle,
+    record_angle,
+    rotor_step,
+    seen_angle,
+)  # fmt: skip
 from exo.core.chambers import MIN_VOLUME, chamber_pressures, orifice
 from exo.core.kernel import kernel
 
@@ -111,11 +124,12 @@ def chamber_valve_current(pressure_rate, angle, velocity, chamber_1, chamber_2, 
 
 
 @kernel
-def chamber_observer_step(estimate, history, cursor, state, measured, valve_current, inertia,
-                          load_torque, model, gains):  # fmt: skip
+def chamber_observer_step(estimate, history, cursor, state, load, measured, valve_current,
+                          inertia, load_torque, model, gains):  # fmt: skip
     """Advance the estimate (angle, velocity, P_L) and the chamber pressures by one step
-    with the applied valve current (V) and the late measurements ``measured`` (angle rad,
-    velocity, P_L, P1, P2 Pa); see the module docstring."""
+    with the applied valve current (V) and the measurements ``measured`` (angle rad,
+    velocity, P_L, P1, P2 Pa), and with a load observer ``load``: the torque (N m) the load
+    model lacks, added to ``load_torque``, and its rate (N m/s); see the module docstring."""
     h = gains.timestep
     chambers = model.chambers
     eta = chambers.eta
@@ -123,10 +137,18 @@ def chamber_observer_step(estimate, history, cursor, state, measured, valve_curr
     angle = estimate[0]
     velocity = estimate[1]
     innovation = measured[0] - seen_angle(history, cursor, gains)
-    seen_sum = seen_angle(state.history, state.cursor, gains)  # the sum's ring, as the angle's
+    seen_sum = past_angle(state.history, state.cursor, gains.pressure_delay, h)
     sum_innovation = pressure_sum(chambers, measured[3], measured[4]) - seen_sum
     load_correction = h * gains.gain_pressure * innovation / spread
     sum_correction = h * gains.gain_angle * sum_innovation / spread
+    if gains.load_bandwidth > 0.0:  # the prompt transducers' P_L against the estimate's
+        gain_p, gain_w, gain_d = load_observer_gains(model, inertia, gains.load_bandwidth)
+        estimated = state.pressures[0] - eta * state.pressures[1]
+        missing = measured[3] - eta * measured[4] - estimated
+        load_correction += h * gain_p * missing / spread
+        estimate[1] = velocity + h * gain_w * missing
+        load[1] = gain_d * missing
+        load[0] += h * load[1]
     chamber_1 = state.pressures[0] + load_correction + eta * sum_correction
     chamber_2 = state.pressures[1] - eta * load_correction + sum_correction
     chamber_1, chamber_2 = chamber_pressures(
@@ -135,8 +157,8 @@ def chamber_observer_step(estimate, history, cursor, state, measured, valve_curr
         chambers.volume_1, chambers.volume_2, chambers.displacement_1, chambers.displacement_2,
         chambers.leakage, chambers.laminar_pressure, chambers.relief,
     )  # fmt: skip
-    rotor_step(estimate, model, gains, chamber_1 - eta * chamber_2, inertia, load_torque,
-               innovation, h)  # fmt: skip
+    rotor_step(estimate, model, gains, chamber_1 - eta * chamber_2, inertia,
+               load_torque + load[0], innovation, h)  # fmt: skip
     state.pressures[0] = chamber_1
     state.pressures[1] = chamber_2
     record_angle(history, cursor, estimate[0])

@@ -89,15 +89,20 @@ class ObserverGains(NamedTuple):
     delay_2: float  # D2, s
     timestep: float  # s, the observer's integration step (the control period)
     load_bandwidth: float = 0.0  # rad/s, the load observer's triple pole; 0 = off
+    pressure_delay: float = 0.0  # s, the chamber transducers' delay their readings are compared at
 
 
-def observer_gains(settings, timestep):
-    """ObserverGains of derived ObserverSettings at the control period ``timestep`` (s)."""
+def observer_gains(settings, timestep, pressure_delay=None):
+    """ObserverGains of derived ObserverSettings at the control period ``timestep`` (s), the
+    pressure transducers ``pressure_delay`` (s) late (None: as the angle, the mean of the
+    observer's delays)."""
     delay_1, delay_2 = settings.delays
     gain_angle, gain_velocity, gain_pressure = settings.gain
+    if pressure_delay is None:
+        pressure_delay = 0.5 * (delay_1 + delay_2)
     return ObserverGains(
         gain_angle, gain_velocity, gain_pressure, delay_1, delay_2, timestep,
-        settings.load_bandwidth,
+        settings.load_bandwidth, pressure_delay,
     )  # fmt: skip
 
 
@@ -107,8 +112,10 @@ def default_gain(delay, gain_delay_product=OPTIMAL_GAIN_DELAY_PRODUCT):
 
 
 def history_length(gains):
-    """Samples the ring must hold to reach back max(D1, D2)."""
-    return int(math.ceil(max(gains.delay_1, gains.delay_2) / gains.timestep)) + 2
+    """Samples the rings must hold to reach back the longest of D1, D2 and the pressure
+    transducers' delay."""
+    longest = max(gains.delay_1, gains.delay_2, gains.pressure_delay)
+    return int(math.ceil(longest / gains.timestep)) + 2
 
 
 def new_state(gains, angle=0.0, velocity=0.0, pressure=0.0):

@@ -52,7 +52,9 @@ class ObserverState(NamedTuple):
 
 def gains(settings, nominal):
     """ObserverSmcGains from the controller settings and the Nominal model."""
-    observer_gains = observer.observer_gains(settings.observer, nominal.control_period)
+    observer_gains = observer.observer_gains(
+        settings.observer, nominal.control_period, nominal.pressure_delay
+    )
     believed_delay = 0.5 * (observer_gains.delay_1 + observer_gains.delay_2)
     return ObserverSmcGains(
         servo=nominal.servo,
@@ -98,8 +100,8 @@ def step(gains, state, t, measured, reference, pose):
             resisting_rate, gains.servo, gains.sliding_mode,
         )  # fmt: skip
         chambers.chamber_observer_step(
-            estimate, state.history, state.cursor, state.chambers, measured, current, inertia,
-            resisting, gains.servo, gains.observer,
+            estimate, state.history, state.cursor, state.chambers, state.load, measured,
+            current, inertia, believed, gains.servo, gains.observer,
         )  # fmt: skip
     else:
         current = sliding_mode_current(

@@ -4,11 +4,13 @@ For the angle's delays 0, 0.5, 1.0 and 1.5 s, runs ``treadmill-walk`` (fourteen 
 the last four scored; the pressure read promptly at the valve in every row) with the SMC fed
 the measurements as they arrive, and with the observer-SMC: the paper's observer, with the
 load observer, and with the load observer and stride learning (the scenario itself at
-0.5 s); the scenario's sliding surface in each. Prints, as Markdown tables, each row's
-RMS / max hip error (both hips together), each hip's, and the stance fractions; writes the
-table as CSV and the learning's RMS error stride by stride as a figure. Then the belt's
-speed: the mean fore-aft ground reaction (what the trainer's springs hold) and the errors of
-the SMC at delay 0 and of the scenario's controller at 0.5 s, about the domain's default.
+0.5 s), and on two-chamber servos with the controller that knows them
+(``treadmill-walk-two-chamber``); the scenario's sliding surface in each. Prints, as
+Markdown tables, each row's RMS / max hip error (both hips together), each hip's, and the
+stance fractions; writes the table as CSV and the learning's RMS error stride by stride as
+a figure. Then the belt's speed: the mean fore-aft ground reaction (what the trainer's
+springs hold) and the errors of the SMC at delay 0 and of the scenario's controller at
+0.5 s, about the domain's default.
 
 Usage: python scripts/treadmill_study.py [--out DIR] [--figure PNG] [--set KEY=VALUE ...]
 """
@@ -27,11 +29,16 @@ NO_LEARNING = "controller.learning.kind=none"
 PAPER = "observer-smc, the paper's observer"
 LOAD = "observer-smc, load observer"
 LEARNING = "observer-smc, load observer, stride learning"
+TWO_CHAMBER = "two-chamber servo and observer, load observer, stride learning"
 CASES = {
     "smc on the measurements": ["controller.kind=smc"],
     PAPER: ["controller.observer.load_bandwidth=0", NO_LEARNING],
     LOAD: [NO_LEARNING],
     LEARNING: [],
+    TWO_CHAMBER: [
+        "plant.hydraulics.servo_model=two-chamber",
+        "controller.observer.load_bandwidth=300",
+    ],  # treadmill-walk-two-chamber's
 }
 SPEED_STEPS = (-0.04, -0.02, 0.02, 0.04)  # m/s about the domain's default belt
 COLUMNS = (

@@ -21,10 +21,6 @@ def test_the_pressure_transducers_take_their_own_delay_and_follow_the_angles_by_
     [
         (["controller.observer.load_bandwidth=200"],
          "controller.observer.load_bandwidth = 200 rad/s needs a prompt pressure"),
-        (["controller.observer.load_bandwidth=200", "sensor.pressure_delay=0",
-          "plant.hydraulics.servo_model=two-chamber",
-          "controller.nominal.hydraulics.servo_model=two-chamber"],
-         "applies to a load-pressure servo model only"),
         (["sensor.pressure_delay=0.00001"], "sensor.pressure_delay = 1e-05 s is shorter"),
     ],
 )  # fmt: skip
@@ -51,3 +47,15 @@ def test_the_late_angle_alone_loses_the_walker_and_the_load_observer_carries_it(
         key = f"rms_error_deg_{side}"
         assert with_it[key] <= 0.5
         assert without[key] is None or without[key] > 5.0
+
+
+@pytest.mark.slow
+def test_the_two_chamber_walker_is_carried_at_the_longest_delay():
+    """treadmill-walk-two-chamber at 1.5 s of delay, with stride learning: the chamber
+    observer's load observer on the prompt chamber transducers keeps each hip within the
+    walking target, 0.5 deg RMS (without it, 0.7 to 0.8 deg)."""
+    metrics = batch.run_batch([scenario.load("treadmill-walk-two-chamber", ["sensor.delay=1.5"])])[
+        0
+    ].metrics
+    for side in ("left", "right"):
+        assert metrics[f"rms_error_deg_{side}"] <= 0.5

@@ -8,7 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from exo.controllers import chambers, observer_smc
+from exo.controllers import chambers, observer, observer_smc
+from exo.controllers.observer import ObserverGains
 from exo.controllers.smc import chamber_sliding_mode_current, sliding_mode_flow
 from exo.core.servo_model import FRICTION_VELOCITY, seal_friction
 from exo.physics.hydraulics import HydraulicParameters
@@ -51,7 +52,8 @@ def test_the_observer_predicts_the_plants_chamber_pressures_and_angle_open_loop(
     for current in rollout.column("valve_current")[:-1]:
         measured = (0.0, 0.0, 0.0, p1[0], p2[0])  # not looked at with L = 0
         chambers.chamber_observer_step(
-            state.estimate, state.history, state.cursor, state.chambers, measured, current,
+            state.estimate, state.history, state.cursor, state.chambers, state.load, measured,
+            current,
             the_scenario.controller.nominal.inertia, 0.0, gains.servo, gains.observer,
         )  # fmt: skip
         predicted.append([state.estimate[0], state.estimate[1], *state.chambers.pressures])
@@ -176,7 +178,8 @@ def test_the_observer_corrects_its_pressure_sum_from_the_transducers():
     steps = round(20 * gains.observer.delay_1 / gains.observer.timestep)
     for _ in range(steps):
         chambers.chamber_observer_step(
-            state.estimate, state.history, state.cursor, state.chambers, measured, 0.0,
+            state.estimate, state.history, state.cursor, state.chambers, state.load, measured,
+            0.0,
             the_scenario.controller.nominal.inertia, 0.0, gains.servo, gains.observer,
         )  # fmt: skip
     error = state.chambers.pressures - (true_1, true_2)
@@ -315,3 +318,55 @@ def test_the_trace_declares_each_servos_chamber_columns_where_the_loop_writes_th
             assert late[0][1] == pytest.approx(p1[0]) and late[1][1] == pytest.approx(p2[0])
     plain = scenario.load(name, ["duration=0.05"])
     assert plant.domain(plain).trace(plain).chambers == ()
+
+
+def run_chamber_load_observer(torque, bandwidth, duration=2.0, delay=0.3, dt=1e-4):
+    """The chamber observer's estimate of a torque ``torque(t)`` (N m) it is not told of,
+    against the two-chamber servo (the chamber equations written out here) on an inertia
+    integrated by scipy under a 0.7 Hz valve sine, its angle ``delay`` s late and its
+    chamber transducers prompt. Returns (t, the estimate, the angle's estimate error)."""
+    from scipy.integrate import solve_ivp
+
+    h, inertia = HYDRAULICS, 1.0
+
+    def current(t):
+        return 0.3 * math.sin(2 * math.pi * 0.7 * t)
+
+    def rates(t, x):
+        rate_1, rate_2 = chamber_rates(h, current(t), x[0], x[1], x[2], x[3])
+        drive = h.area_1 * h.radius * (x[2] - h.eta * x[3]) - h.damping * x[1] - torque(t)
+        return [x[1], drive / inertia, rate_1, rate_2]
+
+    start = chambers.null_pressures(SERVO, 0.0)
+    truth = solve_ivp(rates, (0.0, duration), [0.0, 0.0, *start], method="LSODA",
+                      dense_output=True, rtol=1e-10, atol=[1e-12, 1e-10, 1e-2, 1e-2],
+                      max_step=2e-4)  # fmt: skip
+    gains = ObserverGains(observer.default_gain(delay), 0.0, 0.0, delay, delay, dt, bandwidth,
+                          0.0)  # fmt: skip
+    estimate, history, cursor, load = observer.new_state(gains)
+    state = chambers.new_state(gains, SERVO, 0.0)
+    t = np.arange(round(duration / dt)) * dt
+    found, errors = np.empty(t.size), np.empty(t.size)
+    for k, now in enumerate(t):
+        late = truth.sol(now - delay)[0] if now >= delay else 0.0
+        _, _, p1, p2 = truth.sol(now)
+        chambers.chamber_observer_step(estimate, history, cursor, state, load,
+                                       (late, 0.0, 0.0, p1, p2), current(now), inertia, 0.0,
+                                       SERVO, gains)  # fmt: skip
+        found[k] = load[0]
+        errors[k] = estimate[0] - truth.sol(now + dt)[0]
+    return t, found, errors
+
+
+@pytest.mark.slow
+def test_the_chamber_load_observer_finds_a_torque_the_model_lacks():
+    """A 5 N m step at 1 s that the observer is not told of (small enough that no chamber
+    of the written-out equations, which know no tank floor, falls below the tank's
+    pressure): from the prompt chamber transducers' P_L the load observer at 100 rad/s,
+    with the load-pressure observer's closed-form gains on the two-chamber servo's
+    equivalents, finds it within 1 % 0.2 s after the step, and the late angle keeps the
+    estimate on the plant's."""
+    t, found, errors = run_chamber_load_observer(lambda t: 5.0 * (t >= 1.0), 100.0, duration=3.0)
+    assert np.abs(found[(t > 1.0) & (t < 1.02)] - 5.0).max() > 2.5  # it is not told
+    assert np.abs(found[t > 1.2] - 5.0).max() < 0.05
+    assert np.abs(errors[t > 2.8]).max() < 1e-3

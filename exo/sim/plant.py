@@ -69,6 +69,7 @@ def nominal(scenario, the_domain=None):
             delay=scenario.sensor.delay,
             stride_time=scenario.reference.stride_time if periodic else 0.0,
             stride_lag=lag,
+            pressure_delay=scenario.sensor.pressure_delay,
         )  # fmt: skip
         for load, lag in zip(loads, lags, strict=True)
     )

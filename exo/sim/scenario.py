@@ -322,7 +322,7 @@ LOAD_OBSERVER_DELAY = 0.1  # pressure delay x bandwidth beyond this: the load ob
 
 
 def _load_observable(scenario):
-    """Refuse a load observer without a prompt pressure or on a two-chamber belief."""
+    """Refuse a load observer without a prompt pressure."""
     bandwidth = scenario.controller.observer.load_bandwidth
     lag = scenario.sensor.pressure_delay
     if lag * bandwidth > LOAD_OBSERVER_DELAY:
@@ -330,11 +330,6 @@ def _load_observable(scenario):
             f"controller.observer.load_bandwidth = {bandwidth:g} rad/s needs a prompt pressure: "
             f"sensor.pressure_delay x bandwidth at most {LOAD_OBSERVER_DELAY} (here {lag:g} s; "
             "set sensor.pressure_delay = 0)"
-        )
-    if scenario.nominal_hydraulics().servo_model != "load-pressure":
-        raise ValueError(
-            "controller.observer.load_bandwidth applies to a load-pressure servo model only "
-            "(the controller believes two-chamber)"
         )
 
 
