@@ -147,12 +147,12 @@ def correction(gains, state, t):
     change eased in so far (a smoothstep over RAMP of the stride from when it was learnt)."""
     if gains.kind == NONE:
         return 0.0, 0.0, 0.0, 0.0
+    updated = state[UPDATED]
+    if updated < 0.0:  # nothing learnt yet
+        return 0.0, 0.0, 0.0, 0.0
     rate = 2.0 * math.pi / gains.period
     coefficients = blocks(gains, state)
     v, v1, v2, v3 = fourier(coefficients, LEARNT, rate, t)
-    updated = state[UPDATED]
-    if updated < 0.0:
-        return v, v1, v2, v3
     ramp = RAMP * gains.period
     x = (t - updated) / ramp
     share, s1, s2, s3 = 1.0, 0.0, 0.0, 0.0  # the eased share and its time derivatives
@@ -250,6 +250,13 @@ def learn(gains, state, t, measured_angle, reference_angle):
         if state[ACCUMULATED] > 0.0:
             close_stride(gains, state, t)
         state[STRIDE_INDEX] = stride
+    state[ACCUMULATED] += h
+    began = stride * gains.period + gains.offset  # s: a stride that began easing a change in,
+    updated = state[UPDATED]  # or before the ramp-in, is not learnt from: its sums are skipped
+    if stride < gains.first_stride or (
+        updated >= 0.0 and began < updated + RAMP * gains.period - 0.5 * h
+    ):
+        return
     sums = blocks(gains, state)[SUMS]
     phase = 2.0 * math.pi * t_late / gains.period
     c1, s1 = math.cos(phase), math.sin(phase)
@@ -259,5 +266,4 @@ def learn(gains, state, t, measured_angle, reference_angle):
         c, s = c * c1 - s * s1, s * c1 + c * s1
         sums[0, k] += error * h * c
         sums[1, k] += error * h * s
-    state[ACCUMULATED] += h
     state[ENERGY] += error * error * h
