@@ -17,8 +17,10 @@
   <worldbody>
     <geom name="floor" type="plane" size="3 3 .05" pos="0 0 -.12" material="floor" contype="0"
           conaffinity="0"/>
-    <!-- the belt: top surface at z = 0; exo.sim.domains.treadmill sets its surfacevel (-v 0 0) -->
-    <geom name="belt" type="box" size=".8 .3 .02" pos="0 0 -.02" material="belt" contype="0"
+    <!-- the belt: top surface at z = 0; exo.sim.domains.treadmill sets its surfacevel (-v 0 0).
+         0.2 m deep, so that a sole sphere sunk in (a few cm, as the walker lands at t = 0)
+         meets the top face, never the bottom one, which would pull the foot down -->
+    <geom name="belt" type="box" size=".8 .3 .1" pos="0 0 -.1" material="belt" contype="0"
           conaffinity="1" condim="3" friction="1 0.005 0.0001" surfacevel="-1.3 0 0"/>
     <geom name="deck" type="box" size=".85 .36 .05" pos="0 0 -.07" material="frame" contype="0"
           conaffinity="0"/>
