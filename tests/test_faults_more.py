@@ -283,8 +283,10 @@ ENTRY_POINTS = [
 @pytest.mark.parametrize("entry", ENTRY_POINTS)
 @pytest.mark.parametrize("delay", [0.2, 0.5, 0.9, 1.4])
 def test_ctrl_c_during_the_imports_exits_130_in_one_line(tmp_path, delay, entry):
+    # 60 s of gait: still running at the latest interrupt on a fast machine (5 s ran, wrote
+    # its files and met the interrupt at the exit, which this test does not mean to time)
     process = subprocess.Popen(
-        [*entry, "run", "hip-gait", "--set", "duration=5", "--out", str(tmp_path / "r")],
+        [*entry, "run", "hip-gait", "--set", "duration=60", "--out", str(tmp_path / "r")],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
     time.sleep(delay)
