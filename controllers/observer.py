@@ -190,7 +190,7 @@ def load_observer_gains(model, inertia, bandwidth):
     """(l_p 1/s, l_w rad/(Pa s^2), l_d N m/(Pa s)): the pressure innovation's gains on the
     estimated pressure, velocity and missing load torque that put the three error poles of
     the servo linearised at a closed valve at -``bandwidth`` (rad/s), for the load's
-    inertia (kg m^2) at the estimate (``docs/physics.md`` §12). An open valve adds its
+    inertia (kg m^2) at the estimate (``docs/physics.md`` §4). An open valve adds its
     orifice's slope to the leakage's and slows the missing torque's estimate."""
     phi1 = model.damping / inertia
     phi2 = model.displacement / inertia
