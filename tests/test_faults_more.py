@@ -5,6 +5,7 @@ Ctrl-C, a search space or a grid is checked before anything runs, two drivers sh
 database, Ctrl-C during the imports, and a full disk at plot.png."""
 
 import csv
+import ctypes
 import importlib.util
 import json
 import math
@@ -15,7 +16,6 @@ import signal
 import subprocess
 import sys
 import time
-import types
 
 import numpy as np
 import pytest
@@ -374,20 +374,44 @@ def test_a_plot_the_disk_cannot_hold_exits_4_naming_it_and_keeps_the_run(tmp_pat
     assert (out / "trace.csv").read_text() == (measured / "trace.csv").read_text()
 
 
-def test_a_ctrl_c_that_python_could_not_raise_is_raised_again():
-    """A KeyboardInterrupt in a callback numba's compiler makes through ctypes is
-    'unraisable': Python prints it as ignored and runs on. exo's hook signals it again, so
-    that it is raised where Python runs on, not lost."""
+@pytest.fixture
+def interrupts_caught():
+    """The command line's interrupt handling in this process, undone afterwards."""
     from exo.tools import cli
 
-    ignored = types.SimpleNamespace(
-        exc_type=KeyboardInterrupt, exc_value=KeyboardInterrupt(), exc_traceback=None,
-        err_msg=None, object=None,
-    )  # fmt: skip
-    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    numbers = (signal.SIGINT, signal.SIGTERM, signal.SIGALRM)
+    previous = {number: signal.getsignal(number) for number in numbers}
+    hook = sys.unraisablehook
+    cli.catch_interrupts()
+    yield cli
+    signal.setitimer(signal.ITIMER_REAL, 0)
+    cli._unanswered.clear()
+    for number, handler in previous.items():
+        signal.signal(number, handler)
+    sys.unraisablehook = hook
+
+
+def test_a_ctrl_c_dropped_in_a_ctypes_callback_is_raised_again(interrupts_caught, capfd):
+    """A KeyboardInterrupt raised inside a ctypes callback (numba's compiler makes them) is
+    dropped by ctypes, as Cython's and numba's module set-up drop one; the command line
+    raises it again once Python runs on, and does not print it as an ignored exception."""
+    callback = ctypes.CFUNCTYPE(None)(lambda: signal.raise_signal(signal.SIGINT))
+    callback()  # the Ctrl-C lands inside the callback and is dropped there
+    assert interrupts_caught._unanswered == [signal.SIGINT]
+    with pytest.raises(KeyboardInterrupt):
+        time.sleep(10 * interrupts_caught.AGAIN_AFTER)
+    assert "Exception ignored" not in capfd.readouterr().err
+
+
+def test_a_ctrl_c_taken_is_not_raised_again(interrupts_caught):
+    """Once a handler takes the interrupt, its cleanup runs undisturbed, and nothing is
+    raised after it."""
+    with pytest.raises(KeyboardInterrupt):
+        signal.raise_signal(signal.SIGINT)
     try:
-        with pytest.raises(KeyboardInterrupt):
-            cli._unraisable(ignored)
-            sum(range(1000))  # Python runs on: the interrupt is raised here
-    finally:
-        signal.signal(signal.SIGINT, previous)
+        signal.raise_signal(signal.SIGTERM)
+    except KeyboardInterrupt as error:
+        assert isinstance(error, interrupts_caught.Terminated)
+        time.sleep(3 * interrupts_caught.AGAIN_AFTER)  # a cleanup longer than the period
+    time.sleep(3 * interrupts_caught.AGAIN_AFTER)
+    assert interrupts_caught._unanswered == []

@@ -11,7 +11,11 @@ of every array use cost half the kernel's own time.
 
 Compiled code is cached on disk in a folder keyed by the sources, the struct offsets and
 the versions, so an edit or an upgrade never loads stale machine code. Without numba (or
-when it fails) :func:`available` is False and the project runs the Python path.
+when it fails) :func:`available` is False and the project runs the Python path. SIGINT and
+SIGTERM are held while numba is imported and compiled code is compiled, loaded or run
+(:mod:`exo.core.held_signals`): interrupted half way, numba turns Ctrl-C into an import
+error and llvmlite can crash at exit, and compiled code cannot be interrupted anyway, so a
+Ctrl-C lands when the call returns.
 """
 
 import ctypes
@@ -22,7 +26,7 @@ import sys
 import mujoco
 import numpy as np
 
-from exo.core import cache, kernel
+from exo.core import cache, held_signals, kernel
 
 _KERNEL_PACKAGES = ("exo.controllers", "exo.core", "exo.physics", "exo.sim")
 _PROBE_XML = """<mujoco><size nuser_actuator="2"/><worldbody><body><joint name="j"/>
@@ -60,10 +64,11 @@ def struct_offsets():
 OFFSETS = struct_offsets()
 
 try:
-    import numba
-    from numba import types
-    from numba.core import cgutils
-    from numba.core.extending import intrinsic, overload, register_jitable
+    with held_signals.held():
+        import numba
+        from numba import types
+        from numba.core import cgutils
+        from numba.core.extending import intrinsic, overload, register_jitable
 except Exception as error:  # noqa: BLE001 - any failure means: use the Python path
     numba = None
     UNAVAILABLE_REASON = f"numba could not be imported ({error})"
@@ -259,9 +264,12 @@ def _compiled():
     global UNAVAILABLE_REASON
     if not _COMPILED:
         try:
-            act_dyn = numba.cfunc(
-                types.float64(types.voidptr, types.voidptr, types.int32), nogil=True, cache=True
-            )(_native_act_dyn)
+            with held_signals.held():
+                act_dyn = numba.cfunc(
+                    types.float64(types.voidptr, types.voidptr, types.int32),
+                    nogil=True,
+                    cache=True,
+                )(_native_act_dyn)
             run_steps = numba.njit(nogil=True, cache=True, error_model="numpy")(_run_borrowed)
             _COMPILED.append((act_dyn.ctypes, run_steps))
         except Exception as error:  # noqa: BLE001 - fall back to the Python path
@@ -277,16 +285,19 @@ def act_dyn():
 
 def run_steps(*args):
     """The compiled :func:`exo.sim.loop.run_steps`; model and data are passed as addresses."""
-    return _compiled()[1](*args)
+    with held_signals.held():
+        return _compiled()[1](*args)
 
 
 def record_steps(*args):
     """:func:`run_steps` one step at a time, keeping ctrl, qpos and act after each (the
     bench's recording of the loop's motion); model and data are passed as addresses."""
-    return _record(*args)
+    with held_signals.held():
+        return _record(*args)
 
 
 def replay_steps(model, data, controls):
     """mj_step of MjModel ``model`` and MjData ``data`` once per row of ``controls`` (float64
     [steps, nu]), ``data.ctrl`` set to it first, in compiled code (the bench's replay)."""
-    _replay_compiled(model._address, data._address, data.ctrl, controls)
+    with held_signals.held():
+        _replay_compiled(model._address, data._address, data.ctrl, controls)

@@ -36,23 +36,43 @@ class Terminated(KeyboardInterrupt):
     """SIGTERM, handled as Ctrl-C is: what is finished is kept."""
 
 
-def _terminate(number, frame):
-    raise Terminated()
+AGAIN_AFTER = 0.1  # s: an unanswered Ctrl-C or SIGTERM is raised again this often
+_unanswered = []  # the signal whose exception no handler of the command line has taken yet
+
+
+def _interrupt(number, frame):
+    """Ctrl-C (KeyboardInterrupt) or SIGTERM (:class:`Terminated`), raised again every
+    :data:`AGAIN_AFTER` s (SIGALRM, :func:`_interrupt_again`) until the command line's
+    handler takes it: C code can drop an exception raised inside it (Cython's and numba's
+    module set-up, a ctypes callback), and the command would run on as if never stopped."""
+    if not _unanswered:
+        signal.setitimer(signal.ITIMER_REAL, AGAIN_AFTER, AGAIN_AFTER)
+    _unanswered[:] = [number]
+    raise Terminated() if number == signal.SIGTERM else KeyboardInterrupt()
+
+
+def _interrupt_again(number, frame):
+    if isinstance(sys.exception(), KeyboardInterrupt):
+        _answered()  # being handled: the cleanup of an except block runs on undisturbed
+    elif _unanswered:
+        signal.raise_signal(_unanswered[0])  # through the handler in place (held or not)
+
+
+def _answered():
+    signal.setitimer(signal.ITIMER_REAL, 0)
+    _unanswered.clear()
 
 
 def _unraisable(unraisable):
-    """A Ctrl-C or SIGTERM that lands where Python cannot raise it (a callback that numba's
-    compiler calls through ctypes): signalled again, so that it is raised as soon as Python
-    runs on, instead of printed as an ignored exception and lost."""
-    if isinstance(unraisable.exc_value, KeyboardInterrupt):
-        terminated = isinstance(unraisable.exc_value, Terminated)
-        signal.raise_signal(signal.SIGTERM if terminated else signal.SIGINT)
-        return
-    sys.__unraisablehook__(unraisable)
+    """An ignored exception is printed, but not a Ctrl-C or SIGTERM dropped where Python
+    cannot raise it (a ctypes callback): :func:`_interrupt_again` raises it again."""
+    if not isinstance(unraisable.exc_value, KeyboardInterrupt):
+        sys.__unraisablehook__(unraisable)
 
 
 def interrupted(error, kept):
     """Say what an interrupted command kept; returns its exit code."""
+    _answered()
     print(f"exo: {'terminated' if isinstance(error, Terminated) else 'interrupted'}; {kept}",
           file=sys.stderr)  # fmt: skip
     return EXIT_TERMINATED if isinstance(error, Terminated) else EXIT_INTERRUPTED
@@ -690,11 +710,20 @@ def build_parser():
     return parser
 
 
-def main(argv=None):
-    signal.signal(signal.SIGINT, signal.default_int_handler)  # Ctrl-C: KeyboardInterrupt
-    signal.signal(signal.SIGTERM, _terminate)
+def catch_interrupts():
+    """Ctrl-C and SIGTERM raised (again, until taken) as KeyboardInterrupt and Terminated."""
+    for number in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(number, _interrupt)
+    signal.signal(signal.SIGALRM, _interrupt_again)
     sys.unraisablehook = _unraisable
-    args = build_parser().parse_args(argv)
+
+
+def main(argv=None):
+    catch_interrupts()
+    try:
+        args = build_parser().parse_args(argv)
+    except KeyboardInterrupt as error:
+        return interrupted(error, "nothing was written")
     try:
         from exo.sim import simulation
 

@@ -11,7 +11,8 @@
   never a user's file nor one a running process is writing. A sweep's claim holds the
   folders below its own too (a lock file, :data:`CHILDREN`, that each claim looks for above).
 - :func:`together` writes a group of files that belong together (a run folder, a sweep's
-  row and its run) as one, SIGINT and SIGTERM held back meanwhile (:func:`uninterrupted`).
+  row and its run) as one, SIGINT and SIGTERM held back meanwhile
+  (:func:`exo.core.held_signals.held`).
 """
 
 import contextlib
@@ -21,11 +22,11 @@ import json
 import os
 import pathlib
 import shutil
-import signal
 import tempfile
-import threading
 
 import numpy as np
+
+from exo.core import held_signals
 
 _UMASK = os.umask(0)
 os.umask(_UMASK)
@@ -78,7 +79,7 @@ def together():
     renames = []
     token = _GROUP.set(renames)
     try:
-        with uninterrupted():
+        with held_signals.held():
             yield
             for temporary, path, _ in renames:
                 os.replace(temporary, path)
@@ -219,28 +220,3 @@ def _check_writable(directory):
         raise OutputExistsError(
             f"output folder '{directory}' cannot be written ({error.strerror})"
         ) from None
-
-
-@contextlib.contextmanager
-def uninterrupted():
-    """Hold SIGINT and SIGTERM back until the block is done, then deliver them (in the
-    main thread; elsewhere signals do not arrive anyway)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    pending = []
-    held = (signal.SIGINT, signal.SIGTERM)
-    previous = {number: signal.getsignal(number) for number in held}
-    for number in held:
-        signal.signal(number, lambda number, frame: pending.append(number))
-    try:
-        yield
-    finally:
-        for number, handler in previous.items():
-            signal.signal(number, handler)
-        for number in pending:
-            handler = previous[number]
-            if callable(handler):
-                handler(number, None)
-            elif handler == signal.SIG_DFL:
-                signal.raise_signal(number)

@@ -34,7 +34,7 @@ from typing import NamedTuple
 
 import tomli_w
 
-from exo.core import dotted
+from exo.core import dotted, held_signals
 from exo.sim import batch, metrics, scenario, simulation
 from exo.tools import files, params, sweep, tables
 from exo.tools.progress import bar as progress_bar
@@ -457,7 +457,7 @@ def _journal_backend(journal):
 
     class Journal(JournalFileBackend):
         def append_logs(self, logs):
-            with files.uninterrupted():
+            with held_signals.held():
                 super().append_logs(logs)
 
     return Journal(str(journal))
