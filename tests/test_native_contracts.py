@@ -111,10 +111,14 @@ def test_bench_json_has_the_promised_figures():
     assert result.returncode == 0, result.stderr
     figures = json.loads(result.stdout)
     for key in ("bare_steps_per_s", "python_steps_per_s", "native_steps_per_s", "native_ratio",
+                "bare_two_chamber_steps_per_s", "two_chamber_own_ratio",
                 "realtime_factor", "batch_scaling", "startup_ratio"):  # fmt: skip
         assert figures[key] > 0
     assert figures["native_ratio"] == pytest.approx(
         figures["native_steps_per_s"] / figures["bare_steps_per_s"]
+    )
+    assert figures["two_chamber_own_ratio"] == pytest.approx(
+        figures["two_chamber_steps_per_s"] / figures["bare_two_chamber_steps_per_s"]
     )
 
 

@@ -9,10 +9,13 @@ On a scenario's plant (``hip-gait`` by default) at its timestep, medians over re
         currents included: the loop's motion to the last bit, without the controller
     (c) the full closed loop, Python path
     (d) the full closed loop, native path
-    (e) the same with the two-chamber servo
+    (e) the same with the two-chamber servo, against (a) and against
+    (a') bare mj_step through (e)'s own motion on the two-chamber plant: its chamber
+        gauges (two force-free actuators each, whose delayed sensors are the chamber
+        transducers) fed their recorded ctrl, the hydraulic actuators plain motors as in (a)
 
 and, for comparison with earlier releases, bare mj_step from rest with zero ctrl. (a) and
-(b) call mj_step from compiled code (:func:`exo.sim.native.replay_steps`); (c) to (e) are
+(a'), (b) call mj_step from compiled code (:func:`exo.sim.native.replay_steps`); (c) to (e) are
 ``exo.sim.simulation`` runs with their set-up excluded. A reference from rest would time
 another motion (a walker collapsing, its contacts not the loop's). Then the real-time
 factor, batch throughput on one and on all cores (threads over the native loop, and
@@ -201,13 +204,17 @@ def measure(repeats=5, steps=100_000, workers=None, rollouts=None, name="hip-gai
     for servo in ("load-pressure", "two-chamber"):  # compile (or load) the loops untimed
         simulation.simulate(variant("duration=0.01", f"plant.hydraulics.servo_model={servo}"))
     recording = record(run, steps)
-    rates = {
-        key: [] for key in ("bare", "bare_rest", "hydraulic", "python", "native", "two_chamber")
-    }
+    bare_two_chamber_model = _bare_model(two_chamber)
+    two_chamber_recording = record(two_chamber, steps)
+    keys = ("bare", "bare_rest", "bare_two_chamber", "hydraulic", "python", "native",
+            "two_chamber")  # fmt: skip
+    rates = {key: [] for key in keys}
     for repeat in range(repeats):
         rate, bare_deviation = replay_steps_per_second(bare_model, recording, bare=True)
         rates["bare"].append(rate)
         rates["bare_rest"].append(c_steps_per_second(bare_model, steps))
+        rate, _ = replay_steps_per_second(bare_two_chamber_model, two_chamber_recording, True)
+        rates["bare_two_chamber"].append(rate)
         with hydraulic_callback(native.act_dyn()):
             rate, hydraulic_deviation = replay_steps_per_second(
                 hydraulic_model, recording, bare=False
@@ -236,6 +243,7 @@ def measure(repeats=5, steps=100_000, workers=None, rollouts=None, name="hip-gai
         "fed the servos' recorded torques, the other actuators their recorded ctrl)",
         "bare_steps_per_s": bare,
         "bare_rest_steps_per_s": median["bare_rest"],
+        "bare_two_chamber_steps_per_s": median["bare_two_chamber"],
         "bare_replay_final_qpos_deviation": bare_deviation,
         "hydraulic_replay_final_qpos_deviation": hydraulic_deviation,
         "hydraulic_steps_per_s": median["hydraulic"],
@@ -247,6 +255,7 @@ def measure(repeats=5, steps=100_000, workers=None, rollouts=None, name="hip-gai
         "python_ratio": median["python"] / bare,
         "native_ratio": median["native"] / bare,
         "two_chamber_ratio": median["two_chamber"] / bare,
+        "two_chamber_own_ratio": median["two_chamber"] / median["bare_two_chamber"],
         "realtime_factor": median["native"] * dt,
         "batch_workers": workers,
         "batch_rollouts": rollouts,
@@ -282,7 +291,12 @@ def report(figures):
             rate("(b) hydraulic actuator replaying the loop's ctrl", f["hydraulic_steps_per_s"]),
             rate("(c) closed loop, Python path", f["python_steps_per_s"]),
             rate("(d) closed loop, native path", f["native_steps_per_s"]),
-            rate("(e) closed loop, native, two-chamber servo", f["two_chamber_steps_per_s"]),
+            rate(
+                "(a') bare mj_step, two-chamber plant, (e)'s motion",
+                f["bare_two_chamber_steps_per_s"],
+            ),  # fmt: skip
+            rate("(e) closed loop, native, two-chamber servo", f["two_chamber_steps_per_s"])
+            + f"   {f['two_chamber_own_ratio']:5.2f} of (a')",
             rate("    bare mj_step from rest, zero ctrl", f["bare_rest_steps_per_s"]),
             f"  {'real-time factor (native)':48s} {f['realtime_factor']:12.1f} x",
             f"  batch of {f['batch_rollouts']} rollouts ({f['batch_duration_s']:g} s each):",
