@@ -12,10 +12,11 @@ of every array use cost half the kernel's own time.
 Compiled code is cached on disk in a folder keyed by the sources, the struct offsets and
 the versions, so an edit or an upgrade never loads stale machine code. Without numba (or
 when it fails) :func:`available` is False and the project runs the Python path. SIGINT and
-SIGTERM are held while numba is imported and compiled code is compiled, loaded or run
-(:mod:`exo.core.held_signals`): interrupted half way, numba turns Ctrl-C into an import
-error and llvmlite can crash at exit, and compiled code cannot be interrupted anyway, so a
-Ctrl-C lands when the call returns.
+SIGTERM are held while numba is imported and the callback compiled or loaded
+(:mod:`exo.core.held_signals`; the loop's caller holds them for its first call, which
+compiles the loop): interrupted half way, numba turns Ctrl-C into an import error and
+llvmlite can crash at exit. Compiled code cannot be interrupted anyway: a Ctrl-C lands
+when the call returns.
 """
 
 import ctypes
@@ -285,8 +286,7 @@ def act_dyn():
 
 def run_steps(*args):
     """The compiled :func:`exo.sim.loop.run_steps`; model and data are passed as addresses."""
-    with held_signals.held():
-        return _compiled()[1](*args)
+    return _compiled()[1](*args)
 
 
 def record_steps(*args):

@@ -12,6 +12,7 @@ import mujoco
 import numpy as np
 
 from exo.controllers import registry
+from exo.core import held_signals
 from exo.physics.actuator import hydraulic_callback
 from exo.sim import loop, plant, references
 from exo.sim.domains import parts
@@ -221,6 +222,7 @@ class ClosedLoop:
         self.row = 0
         self.step = 0
         self.wall_time = 0.0
+        self.compiled_for = None  # the controllers' types the loop was last called with
         self.fall = None  # why the plant fell, once it has
 
     def noise(self, steps):
@@ -247,10 +249,14 @@ class ClosedLoop:
         wall = 0.0
         end = min(self.steps, self.step + steps)
         with hydraulic_callback(callback):
-            run_steps(  # zero steps: compiles (or loads) the native loop outside the timing
-                *handles, d.qpos, d.qvel, d.act, d.ctrl, d.sensordata, d.time, self.step, 0,
-                cfg, self.state, self.log, self.row,
-            )  # fmt: skip
+            kinds = (*map(type, cfg.controllers), *map(type, self.state.controllers))
+            if kinds != self.compiled_for:  # zero steps: compiles (or loads) the loop for
+                with held_signals.held():  # these types, untimed; signals held, as numba's
+                    run_steps(  # compiler drops an exception raised in it
+                        *handles, d.qpos, d.qvel, d.act, d.ctrl, d.sensordata, d.time,
+                        self.step, 0, cfg, self.state, self.log, self.row,
+                    )  # fmt: skip
+                self.compiled_for = kinds
             while self.step < end and status == RUNNING:
                 chunk = min(CHUNK_STEPS, end - self.step)
                 state = self.state._replace(noise=self.noise(chunk))
