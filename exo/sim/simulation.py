@@ -250,9 +250,11 @@ class ClosedLoop:
         end = min(self.steps, self.step + steps)
         with hydraulic_callback(callback):
             kinds = (*map(type, cfg.controllers), *map(type, self.state.controllers))
-            if kinds != self.compiled_for:  # zero steps: compiles (or loads) the loop for
-                with held_signals.held():  # these types, untimed; signals held, as numba's
-                    run_steps(  # compiler drops an exception raised in it
+            if kinds != self.compiled_for:
+                # zero steps: compiles (or loads) the loop for these types, untimed, with
+                # the signals held (numba's compiler drops an exception raised inside it)
+                with held_signals.held():
+                    run_steps(
                         *handles, d.qpos, d.qvel, d.act, d.ctrl, d.sensordata, d.time,
                         self.step, 0, cfg, self.state, self.log, self.row,
                     )  # fmt: skip

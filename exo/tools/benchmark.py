@@ -14,8 +14,8 @@ On a scenario's plant (``hip-gait`` by default) at its timestep, medians over re
         gauges (two force-free actuators each, whose delayed sensors are the chamber
         transducers) fed their recorded ctrl, the hydraulic actuators plain motors as in (a)
 
-and, for comparison with earlier releases, bare mj_step from rest with zero ctrl. (a) and
-(a'), (b) call mj_step from compiled code (:func:`exo.sim.native.replay_steps`); (c) to (e) are
+and, for comparison with earlier releases, bare mj_step from rest with zero ctrl. (a), (a')
+and (b) call mj_step from compiled code (:func:`exo.sim.native.replay_steps`); (c) to (e) are
 ``exo.sim.simulation`` runs with their set-up excluded. A reference from rest would time
 another motion (a walker collapsing, its contacts not the loop's). Then the real-time
 factor, batch throughput on one and on all cores (threads over the native loop, and
@@ -294,7 +294,7 @@ def report(figures):
             rate(
                 "(a') bare mj_step, two-chamber plant, (e)'s motion",
                 f["bare_two_chamber_steps_per_s"],
-            ),  # fmt: skip
+            ),
             rate("(e) closed loop, native, two-chamber servo", f["two_chamber_steps_per_s"])
             + f"   {f['two_chamber_own_ratio']:5.2f} of (a')",
             rate("    bare mj_step from rest, zero ctrl", f["bare_rest_steps_per_s"]),
