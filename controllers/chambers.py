@@ -1,8 +1,8 @@
 """The observer-SMC's belief in the two-chamber servo (``docs/physics.md`` §12).
 
 The observer predicts both chamber pressures P1 and P2 with the plant's own update (the
-laminar-turbulent orifice, the chamber volumes at the estimated angle, backward Euler per
-chamber: :func:`exo.core.chambers.chamber_pressures`), then the velocity and the angle
+laminar-turbulent orifice, the chamber volumes at the estimated angle, backward Euler for
+both chambers: :func:`exo.core.chambers.chamber_pressures`), then the velocity and the angle
 as :func:`exo.controllers.observer.observer_step` does. Two late corrections act on it:
 
 - the angle's innovation on the angle (L1), the velocity (L2) and the load pressure
