@@ -7,7 +7,9 @@ import math
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
+from scipy.optimize import root
 
+from exo.core.chambers import chamber_pressures
 from exo.physics import actuator
 from exo.physics.hydraulics import (
     HydraulicParameters,
@@ -176,6 +178,40 @@ def test_the_step_solves_its_implicit_equation_and_never_passes_the_flow_stop():
         # the valve alone (motion not compressing the chamber it fills) stops at s*Ps
         if pressure * math.copysign(1.0, stroke) < h.supply_pressure and velocity * stroke >= 0:
             assert math.copysign(1.0, stroke) * new <= h.supply_pressure
+
+
+def test_the_chamber_step_is_the_fully_implicit_root_of_both_chambers():
+    # (P1, P2) after a step solve P_new = P + dt*rates(P_new) of docs/physics.md §7 for both
+    # chambers at once (the leakage between them implicit too), found here by scipy's root
+    h = HydraulicParameters(servo_model="two-chamber")
+    rng = np.random.default_rng(1)
+    dt = 1e-4
+    checked = 0
+    for _ in range(500):
+        p1, p2 = rng.uniform(0.0, h.supply_pressure, 2)
+        theta, omega = rng.uniform(-0.5, 0.5), rng.uniform(-3.0, 3.0)
+        stroke = h.valve_gain * rng.uniform(-h.max_valve_current, h.max_valve_current)
+        new = chamber_pressures(
+            p1, p2, theta, omega, stroke, dt, h.bulk_modulus, h.chamber_orifice_coefficient,
+            h.supply_pressure, h.tank_pressure, h.volume_1, h.volume_2,
+            h.area_1 * h.radius, h.area_2 * h.radius, h.leakage, h.laminar_pressure,
+            h.supply_pressure,
+        )  # fmt: skip
+
+        rates = two_chamber_ode(h, 1.0, lambda t, u=stroke / h.valve_gain: u)  # x_v = Kv*u
+
+        def residual(x, p1=p1, p2=p2, theta=theta, omega=omega, rates=rates):
+            _, _, rate_1, rate_2, _ = rates(0.0, [theta, omega, x[0], x[1], 0.0])
+            return [(x[0] - p1 - dt * rate_1) / 1e5, (x[1] - p2 - dt * rate_2) / 1e5]
+
+        solution = root(residual, [p1, p2], method="hybr", options={"xtol": 1e-12})
+        assert np.abs(solution.fun).max() < 1e-12, solution.message  # of 1e5 Pa
+        if not all(0.0 < x < h.supply_pressure for x in solution.x):
+            continue  # cavitation or relief: the step clips the root
+        checked += 1
+        # Newton stops on a predicted 1 Pa; splitting the leakage was up to 2 kPa off
+        assert new == pytest.approx(tuple(solution.x), rel=0, abs=10.0)  # Pa
+    assert checked > 400
 
 
 def substepped_act_dyn(substeps):
