@@ -50,7 +50,7 @@
         <geom material="exo"/>
       </default>
       <!-- the sole's contact spheres: a heel pad and shoe midsole whose force rises from zero
-           with penetration (solimp: impedance from ~0 to 0.95 over 12 mm, power 2; docs/
+           with penetration (solimp: impedance from ~0 to 0.95 over 30 mm, power 2; docs/
            physics.md, the treadmill's feet); priority 1 over the belt, so these parameters are
            the contact's; only they collide (contype 1, against the belt's conaffinity 1) -->
       <default class="sole">
