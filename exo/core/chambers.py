@@ -90,9 +90,9 @@ def chamber_pressures(chamber_1, chamber_2, hip_angle, hip_velocity, stroke, dt,
         ) + leak_2 * (x_2 - x_1)  # fmt: skip
         diagonal_1 = 1.0 + slope_1 + leak_1  # dF1/dx1; dF1/dx2 = -leak_1
         diagonal_2 = 1.0 + slope_2 + leak_2
-        determinant = 1.0 / (diagonal_1 * diagonal_2 - leak_1 * leak_2)
-        step_1 = (diagonal_2 * residual_1 + leak_1 * residual_2) * determinant
-        step_2 = (diagonal_1 * residual_2 + leak_2 * residual_1) * determinant
+        inverse_determinant = 1.0 / (diagonal_1 * diagonal_2 - leak_1 * leak_2)
+        step_1 = (diagonal_2 * residual_1 + leak_1 * residual_2) * inverse_determinant
+        step_2 = (diagonal_1 * residual_2 + leak_2 * residual_1) * inverse_determinant
         x_1 -= step_1
         x_2 -= step_2
         # |F''| = k*q*|g''|, g'' = -dp*(dp^2/4 + 3/2*p_cr^2)*(dp^2 + p_cr^2)^(-9/4):
