@@ -69,6 +69,10 @@ def chamber_pressures(chamber_1, chamber_2, hip_angle, hip_velocity, stroke, dt,
     x_1 = turbulent_root(chamber_1, chamber_2, stiffness_1, opening, source_1, flow_1, leakage)
     x_2 = turbulent_root(chamber_2, chamber_1, stiffness_2, opening, source_2, flow_2, leakage)
     laminar = laminar_pressure * laminar_pressure
+    metering_1 = stiffness_1 * opening  # k*q
+    metering_2 = stiffness_2 * opening
+    leak_1 = stiffness_1 * leakage  # k*Ct = -dF1/dx2
+    leak_2 = stiffness_2 * leakage
     for _ in range(NEWTON_ITERATIONS):
         drop_1 = source_1 - x_1
         drop_2 = source_2 - x_2
@@ -78,17 +82,15 @@ def chamber_pressures(chamber_1, chamber_2, hip_angle, hip_velocity, stroke, dt,
         power_2 = square_2 * math.sqrt(math.sqrt(square_2))
         inverse_1 = 1.0 / power_1
         inverse_2 = 1.0 / power_2
-        slope_1 = stiffness_1 * opening * (0.5 * drop_1 * drop_1 + laminar) * inverse_1
-        slope_2 = stiffness_2 * opening * (0.5 * drop_2 * drop_2 + laminar) * inverse_2
-        leak_1 = stiffness_1 * leakage
-        leak_2 = stiffness_2 * leakage
+        slope_1 = metering_1 * (0.5 * drop_1 * drop_1 + laminar) * inverse_1
+        slope_2 = metering_2 * (0.5 * drop_2 * drop_2 + laminar) * inverse_2
         residual_1 = x_1 - chamber_1 - stiffness_1 * (
             opening * drop_1 * square_1 * inverse_1 - flow_1
         ) + leak_1 * (x_1 - x_2)  # fmt: skip
         residual_2 = x_2 - chamber_2 - stiffness_2 * (
             opening * drop_2 * square_2 * inverse_2 - flow_2
         ) + leak_2 * (x_2 - x_1)  # fmt: skip
-        diagonal_1 = 1.0 + slope_1 + leak_1  # dF1/dx1; dF1/dx2 = -leak_1
+        diagonal_1 = 1.0 + slope_1 + leak_1  # dF1/dx1
         diagonal_2 = 1.0 + slope_2 + leak_2
         inverse_determinant = 1.0 / (diagonal_1 * diagonal_2 - leak_1 * leak_2)
         step_1 = (diagonal_2 * residual_1 + leak_1 * residual_2) * inverse_determinant
@@ -97,8 +99,8 @@ def chamber_pressures(chamber_1, chamber_2, hip_angle, hip_velocity, stroke, dt,
         x_2 -= step_2
         # |F''| = k*q*|g''|, g'' = -dp*(dp^2/4 + 3/2*p_cr^2)*(dp^2 + p_cr^2)^(-9/4):
         # the error left is |F''|/(2F')*step^2, compared without a division
-        curvature_1 = stiffness_1 * opening * abs(drop_1) * (0.25 * drop_1 * drop_1 + 1.5 * laminar)
-        curvature_2 = stiffness_2 * opening * abs(drop_2) * (0.25 * drop_2 * drop_2 + 1.5 * laminar)
+        curvature_1 = metering_1 * abs(drop_1) * (0.25 * drop_1 * drop_1 + 1.5 * laminar)
+        curvature_2 = metering_2 * abs(drop_2) * (0.25 * drop_2 * drop_2 + 1.5 * laminar)
         if (
             curvature_1 * step_1 * step_1 < 2.0 * NEWTON_TOLERANCE * diagonal_1 * power_1 * square_1
             and curvature_2 * step_2 * step_2
