@@ -2,13 +2,14 @@
 
 Runs ``treadmill-walk`` (the belt at the domain's default) at its own conditions and at the
 corners of the issue's range one key at a time: body-weight support 0 and 0.5, a 1.55 m
-50 kg and a 1.95 m 100 kg subject (also on a 25 MPa supply: the scenario's 12.5 MPa is
-sized for its 75 kg subject), strides of 1.0 and 1.3 s; each walk is ``--strides``
+50 kg and a 1.95 m 100 kg subject (also on a 25 MPa supply, twice the scenario's), strides
+of 1.0 and 1.3 s; each walk is ``--strides``
 strides, the whole strides after the first three measured at the trace's own rate (no
 averaging). Prints a Markdown table: each foot's vertical reaction (first hump, valley,
 second hump, peak, the least from 5 to 40 % of stance, all in carried weights), the loading
 rate (BW/s), the braking and propulsive peaks (BW), stance and flight (of the stride), the
-touches of a swinging foot (contacts shorter than a tenth of the stride), the
+touches of a swinging foot (contacts shorter than a tenth of the stride), the heel's
+speed over the belt at strike (m/s) and its slip (mm; :mod:`exo.sim.walk_analysis`), the
 stance hip moment (N m/kg), the weight carried over whole strides (of the weight less the
 support), the mean trainer force (N) and the hips' RMS error (deg); then the targets.
 
@@ -20,7 +21,7 @@ import math
 
 import numpy as np
 
-from exo.sim import batch, scenario
+from exo.sim import batch, scenario, walk_analysis
 from exo.sim.domains import treadmill
 from exo.tools import tables
 
@@ -95,6 +96,10 @@ def walk_loads(the_scenario, rollout):
     left, right = (loaded[suffix][rows] for _, suffix in treadmill.SIDES)
     errors = [rollout.column(f"theta{s}")[rows] - rollout.column(f"theta_ref{s}")[rows]
               for _, s in treadmill.SIDES]  # fmt: skip
+    heel = walk_analysis.summary(
+        walk_analysis.from_rollout(rollout), mass, treadmill.belt_speed(the_scenario),
+        start=SETTLED * stride, threshold=treadmill.STANCE_FORCE,
+    )  # fmt: skip
     return {
         "humps": "{:.2f} / {:.2f} / {:.2f}".format(*shapes[:, :3].mean(axis=0)),
         "hump/valley": np.minimum(shapes[:, 0], shapes[:, 2]).min() / shapes[:, 1].max(),
@@ -106,6 +111,8 @@ def walk_loads(the_scenario, rollout):
         "stance": f"{left.mean():.2f} / {right.mean():.2f}",
         "flight": np.mean(~left & ~right),
         "touches": blips,
+        "heel m/s": heel["heel_speed"],
+        "slip mm": 1e3 * heel["heel_slip"],
         "hip N m/kg": hip_moment,
         "carried": sum(vertical.values())[rows].mean() / carried,
         "trainer N": rollout.column("trainer_force")[rows].mean(),

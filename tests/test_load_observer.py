@@ -31,11 +31,11 @@ def test_a_load_observer_it_cannot_run_is_refused_in_one_line(settings, message)
 
 
 @pytest.mark.slow
-def test_the_late_angle_alone_loses_the_walker_and_the_load_observer_carries_it():
+def test_the_late_angle_alone_misses_the_walking_target_and_the_load_observer_carries_it():
     """treadmill-walk (observer-SMC, 0.5 s late, stride learning): without the load
     observer the ground's torque on the hip, which the hanging leg's model lacks, passes
-    open-loop and the hip is lost at the first strides; with it each hip is within the
-    walking target, 0.5 deg RMS."""
+    open-loop and each hip misses the walking target, 0.5 deg RMS (or is lost); with it
+    each hip is within the target, more than ten times closer."""
     without, with_it = (
         result.metrics
         for result in batch.run_batch(
@@ -46,7 +46,7 @@ def test_the_late_angle_alone_loses_the_walker_and_the_load_observer_carries_it(
     for side in ("left", "right"):
         key = f"rms_error_deg_{side}"
         assert with_it[key] <= 0.5
-        assert without[key] is None or without[key] > 5.0
+        assert without[key] is None or without[key] > max(0.5, 10 * with_it[key])
 
 
 @pytest.mark.slow

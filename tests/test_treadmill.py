@@ -97,8 +97,8 @@ def test_the_vertical_force_peaks_within_walkings_range(walk):
 
 def test_the_stance_hip_torque_follows_the_normative_hip_moment(walk):
     """The hip's torque (servo and wearer) through stance against the data's hip moment:
-    the same shape (correlation above 0.7); larger, since the trainer holds the pelvis
-    (README, Results)."""
+    the same shape (correlation above 0.7), its peak at most a person's 1.4 N m/kg and at
+    least half the normative one (the feet carry 70 % of the weight)."""
     the_scenario, rollout = walk
     rows = settled(the_scenario, rollout)
     phase = (rollout.column("t")[rows] / the_scenario.reference.stride_time) % 1.0
@@ -109,7 +109,8 @@ def test_the_stance_hip_torque_follows_the_normative_hip_moment(walk):
     binned = np.array([torque[np.abs(phase - p) < 0.01].mean() for p in stance])
     normative = -data["hip_moment_Nm_per_kg"][percent < 0.6] * the_scenario.subject.mass
     assert np.corrcoef(binned, normative)[0, 1] > 0.7
-    assert 1.0 < np.abs(binned).max() / np.abs(normative).max() < 3.0
+    assert 0.5 < np.abs(binned).max() / np.abs(normative).max()
+    assert np.abs(binned).max() / the_scenario.subject.mass <= 1.4
 
 
 def test_metrics_score_both_hips_and_the_walk(walk):
@@ -130,9 +131,10 @@ def matched(assignments=()):
 
 
 def test_the_stance_foot_moves_with_the_belt_and_the_swinging_foot_clears_it():
-    """Kinematics of the treadmill's gait on the plant's own leg: through mid-stance the
-    sole's contact point moves backwards at the matched belt's speed; in swing it passes at
-    least 8 mm over the other sole."""
+    """Kinematics of the treadmill's gait on the plant's own leg: through mid-stance (10 to
+    45 % of the stride, clear of the belt-locked window's eased ends) the sole's contact
+    point moves backwards at the matched belt's speed; in swing it passes at least 8 mm
+    over the other sole."""
     the_scenario = matched()
     model = plant.plant_model(the_scenario)
     belt = -model.geom_surfacevel[model.geom("belt").id, 0]
@@ -161,7 +163,7 @@ def test_the_stance_foot_moves_with_the_belt_and_the_swinging_foot_clears_it():
         t = start + phase * stride
         pose(t)
         geom, height = lowest("left")
-        if 0.1 <= phase <= 0.5:
+        if 0.1 <= phase <= 0.45:
             local = data.geom_xmat[geom].reshape(3, 3).T @ [0, 0, -model.geom_size[geom, 0]]
             x = []
             for moved in (t - step, t + step):

@@ -163,8 +163,8 @@ class TreadmillSettings(_Section):
 
     speed: float | None = Field(
         None, ge=0, le=5,
-        description="belt speed, m/s; default: the gait's stance foot's mean speed, from the "
-        "swing's retraction to lift-off",
+        description="belt speed, m/s; default: the gait's stance foot's mean speed, from its "
+        "heel strike to the other foot's",
     )  # fmt: skip
     trainer_stiffness: float = Field(
         2e4, gt=0, le=1e7,

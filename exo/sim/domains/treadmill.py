@@ -75,17 +75,22 @@ SOLE_POINTS = {
 HUMAN_STIFFNESS = {"knee": 8.0, "ankle": 2.5}  # N m/rad per kg: stance quasi-stiffness
 HUMAN_DAMPING = {"knee": 0.5, "ankle": 0.5}  # N m s/rad per kg
 HUMAN_MOMENTS = (("knee", gait.KNEE_MOMENT), ("ankle", gait.ANKLE_MOMENT))
-# of the stride: the sole moves with the belt, from the swing's retraction before heel strike
-# (phase 0) to the foot's lift-off
-STANCE_WINDOW = (-0.01, 0.61)
+# of the stride: the sole moves with the belt from its heel strike (phase 0) to the other
+# foot's (0.5); in pre-swing, when the other foot is down too, the unloading foot rolls off
+# its toe free of the correction (docs/physics.md §9)
+STANCE_WINDOW = (0.0, 0.50)
 SWING_WINDOW = (0.68, 0.95)  # of the stride: the swing, clear of lift-off and landing
 
 CLEARANCE = 0.02  # m: the least the swinging sole passes over the belt
 PHASES = 1000  # samples of the stride for the corrections
 HARMONICS = 2 * gait.HARMONICS  # of the corrected gait: a correction is local to its phases
 SMOOTHING = 0.015  # of the stride: the corrections' corners smoothed (Gaussian sigma)
+LOCK_SMOOTHING = 0.025  # of the stride: the hip's belt lock eased in and out (at 0.015 the
+# hip jerks the leg back at heel strike: 1.4 N m/kg on treadmill-walk)
 LIFT_SMOOTHING = 0.03  # of the stride: the swing lift's, gentle as a swing's motion
 ITERATIONS = 12  # at most, of the swing lift on the posed leg
+HIP_ITERATIONS = 3  # of the hip's first-order correction (the posed sole's mid-stance speed
+# within 10, 2.4 and 1.5 % of the belt's after one, two and three)
 CLEARANCE_TOLERANCE = 5e-4  # m: what the swinging sole may still lack of CLEARANCE
 STANCE_FORCE = 20.0  # N: a foot carries weight above it (a force plate's contact threshold)
 LIFT_STEP = 1e-4  # rad, for the sole's height per knee and ankle angle
@@ -325,12 +330,13 @@ def _correction(scenario):
     order = np.roll(np.arange(PHASES), -round(start * PHASES))  # phases from the window's start
     swing = (phases >= SWING_WINDOW[0]) & (phases <= SWING_WINDOW[1])
     other = (np.arange(PHASES) + PHASES // 2) % PHASES  # the other leg, half a stride on
-    speed, drop, _, _ = _measure(foot, normative)
-    slip = np.zeros(PHASES)  # the stance foot's lead over a belt at its mean speed, m
     held = order[window[order]]  # the window's phases in their order
-    slip[held] = np.cumsum(speed[held] - speed[held].mean()) / PHASES
-
-    hip = _smooth(np.where(window, -slip / drop, 0.0))
+    hip = np.zeros(PHASES)
+    for _ in range(HIP_ITERATIONS):
+        speed, drop, _, _ = _measure(foot, normative + np.stack([hip, 0 * hip, -hip], axis=1))
+        slip = np.zeros(PHASES)  # the stance foot's lead over a belt at its mean speed, m
+        slip[held] = np.cumsum(speed[held] - speed[held].mean()) / PHASES
+        hip += _smooth(np.where(window, -slip / drop, 0.0), LOCK_SMOOTHING)
     knee, ankle = np.zeros(PHASES), np.zeros(PHASES)
     for _ in range(ITERATIONS):
         angles = normative + np.stack([hip, knee, ankle - hip], axis=1)
