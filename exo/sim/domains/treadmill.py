@@ -80,6 +80,10 @@ HUMAN_MOMENTS = (("knee", gait.KNEE_MOMENT), ("ankle", gait.ANKLE_MOMENT))
 # its toe free of the correction (docs/physics.md §9)
 STANCE_WINDOW = (0.0, 0.50)
 SWING_WINDOW = (0.68, 0.95)  # of the stride: the swing, clear of lift-off and landing
+# of the stride: from here to the swing the unloading sole's least height over the other one
+# rises from 0 to CLEARANCE (4 % before the normative foot-off at 62 %), so that the posed
+# push-off does not prop the pelvis up while the other leg lands (docs/physics.md §9)
+LIFT_OFF = 0.58
 
 CLEARANCE = 0.02  # m: the least the swinging sole passes over the belt
 PHASES = 1000  # samples of the stride for the corrections
@@ -314,8 +318,9 @@ def _measure(foot, angles):
 def _correction(scenario):
     """(the hip's, the knee's and the ankle's corrections in rad over PHASES phases of the
     stride, the belt's travel per stride in m): the hip's from the normative gait's slip
-    (to first order: the angle that swings the foot back by it), then the knee's and the
-    ankle's lift, iterated on the posed leg until it clears the belt."""
+    (to first order: the angle that swings the foot back by it, iterated), then the knee's
+    and the ankle's lift, iterated on the posed leg until it clears the belt in swing and
+    leaves it gradually from LIFT_OFF."""
     settings = scenario.reference
     periodic = references.reference(settings.model_copy(update={"stride_time": 1.0}))
     past_ramp = math.ceil(settings.ramp_time) + 1.0  # whole strides: the periodic gait
@@ -329,6 +334,9 @@ def _correction(scenario):
     window = (phases - start) % 1.0 <= end - start
     order = np.roll(np.arange(PHASES), -round(start * PHASES))  # phases from the window's start
     swing = (phases >= SWING_WINDOW[0]) & (phases <= SWING_WINDOW[1])
+    rising = np.clip((phases - LIFT_OFF) / (SWING_WINDOW[0] - LIFT_OFF), 0.0, 1.0)
+    lifting = (phases > LIFT_OFF) & (phases < SWING_WINDOW[0])
+    least = np.where(swing, CLEARANCE, np.where(lifting, CLEARANCE * rising, -np.inf))
     other = (np.arange(PHASES) + PHASES // 2) % PHASES  # the other leg, half a stride on
     held = order[window[order]]  # the window's phases in their order
     hip = np.zeros(PHASES)
@@ -342,7 +350,7 @@ def _correction(scenario):
         angles = normative + np.stack([hip, knee, ankle - hip], axis=1)
         speed, _, height, lift = _measure(foot, angles)
         clearance = height - height[other]  # the swing sole over the stance sole, m
-        short = np.where(swing, np.maximum(CLEARANCE - clearance, 0.0), 0.0)
+        short = np.maximum(least - clearance, 0.0)
 
         if short.max() < CLEARANCE_TOLERANCE:
             break
