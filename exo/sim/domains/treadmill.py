@@ -1,23 +1,25 @@
 """The treadmill domain: two legs in the exoskeleton walking on a treadmill in a gait trainer.
 
-``models/treadmill/scene.xml``: the pelvis on a vertical guide over the belt (no fore-aft
-motion, no pitch, as a Lokomat-like trainer holds it), carrying the head, arms and trunk (the
-body mass less both legs, from the same anthropometric table); a body-weight-support
-harness pulling it up with ``wearer.body_weight_support`` times the body weight; both legs
-scaled as the hip-exo leg is (:func:`exo.physics.leg.scale`), each hip a hydraulic servo with its
-own controller, the knees and ankles following the gait through position servos, the right
-leg half a stride behind the left; heel and toe capsules on each foot against a belt whose
-surface moves backwards at ``treadmill.speed`` (MuJoCo's ``surfacevel``). The trainer
-carries the exoskeleton's own weight (MuJoCo's ``gravcomp`` on its bodies), so the feet
-carry the body weight less the harness's support.
+``models/treadmill/scene.xml``: the pelvis on a vertical guide over the belt, held fore-aft
+and in pitch by the trainer's springs and dampers (``treadmill.trainer_*``), carrying the
+head, arms and trunk (the body mass less both legs, from the same anthropometric table); a
+body-weight-support harness pulling it up with ``wearer.body_weight_support`` times the body
+weight; both legs scaled as the hip-exo leg is (:func:`exo.physics.leg.scale`), each hip a
+hydraulic servo with its own controller, the knees and ankles a person's (the normative
+moments and an impedance, ``wearer.joints = "human"``) or stiff servos, the right leg half a
+stride behind the left; four sole spheres on each foot against a belt whose surface moves
+backwards at ``treadmill.speed`` (MuJoCo's ``surfacevel``). The trainer carries the
+exoskeleton's own weight (MuJoCo's ``gravcomp`` on its bodies), so the feet carry the body
+weight less the harness's support.
 
 The guide's travel is limited (its stops catch a walker whose legs give way). The gait is
 the normative one made treadmill-consistent (:func:`stance_correction`, ``docs/physics.md``
 §9): with the pelvis held, the normative hip and ankle angles would drag the stance foot
 over the belt at a speed that varies by a factor of two through stance, and the swinging
-foot would pass 2 mm over the belt; a few degrees at the hip in stance (the opposite at the
-ankle, so the foot keeps its pitch) make the stance foot move backwards at about one speed,
-which the belt's matches, and a lift of the knee and ankle in swing clears the belt.
+foot would pass 2 mm over the belt; a few degrees at the hip from heel strike to the other
+foot's (the opposite at the ankle, so the foot keeps its pitch) make the stance foot move
+backwards at one speed, which the belt's matches, and a lift of the knee and ankle clears
+the belt in swing and lets the unloading foot leave it gradually in pre-swing.
 """
 
 import importlib.resources
