@@ -297,20 +297,20 @@ def _smooth(values, sigma=None):
     return np.real(np.fft.ifft(spectrum))
 
 
-def _measure(foot, angles):
+def _measure(foot, angles, with_lift=True):
     """Per phase of the posed leg: its lowest sole point's speed (m per stride, in the
     pelvis' frame), the hip's height over it (m), its height at the pelvis' 0 (m), and its
-    rise per knee and per ankle angle (m/rad)."""
+    rise per knee and per ankle angle (m/rad; None without ``with_lift``)."""
     step = 1.0 / PHASES
     speed, drop, height = np.zeros(PHASES), np.zeros(PHASES), np.zeros(PHASES)
-    lift = np.zeros((PHASES, 2))
+    lift = np.zeros((PHASES, 2)) if with_lift else None
     for i in range(PHASES):
         geom, local, height[i] = foot.lowest(angles[i])
         drop[i] = foot.data.xpos[foot.hip, 2] - height[i]
         before = foot.point(angles[i - 1], geom, local)[0]
         after = foot.point(angles[(i + 1) % PHASES], geom, local)[0]
         speed[i] = (after - before) / (2 * step)
-        for j, joint in enumerate((1, 2)):
+        for j, joint in enumerate((1, 2) if with_lift else ()):
             moved = angles[i].copy()
             moved[joint] += LIFT_STEP
             lift[i, j] = (foot.lowest(moved)[2] - height[i]) / LIFT_STEP
@@ -343,7 +343,8 @@ def _correction(scenario):
     held = order[window[order]]  # the window's phases in their order
     hip = np.zeros(PHASES)
     for _ in range(HIP_ITERATIONS):
-        speed, drop, _, _ = _measure(foot, normative + np.stack([hip, 0 * hip, -hip], axis=1))
+        posed = normative + np.outer(hip, [1.0, 0.0, -1.0])  # the ankle keeps the foot's pitch
+        speed, drop, _, _ = _measure(foot, posed, with_lift=False)
         slip = np.zeros(PHASES)  # the stance foot's lead over a belt at its mean speed, m
         slip[held] = np.cumsum(speed[held] - speed[held].mean()) / PHASES
         hip += _smooth(np.where(window, -slip / drop, 0.0), LOCK_SMOOTHING)
