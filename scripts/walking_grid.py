@@ -11,7 +11,9 @@ rate (BW/s), the braking and propulsive peaks (BW), stance and flight (of the st
 touches of a swinging foot (contacts shorter than a tenth of the stride), the heel's
 speed over the belt at strike (m/s) and its slip (mm; :mod:`exo.sim.walk_analysis`), the
 stance hip moment (N m/kg), the weight carried over whole strides (of the weight less the
-support), the mean trainer force (N) and the hips' RMS error (deg); then the targets.
+support), the mean trainer force (N) and the hips' RMS error (deg); then the same walks
+on the belt of zero mean fore-aft force (``treadmill.speed = "zero-force"``), what it
+changes; then the targets.
 
 Usage: python scripts/walking_grid.py [--strides N] [--set KEY=VALUE ...]
 """
@@ -41,6 +43,17 @@ CONDITIONS = {
     "stride 1.0 s": ["reference.stride_time=1.0"],
     "stride 1.3 s": ["reference.stride_time=1.3"],
 }
+ZERO_FORCE = (
+    "BW/s",
+    "braking",
+    "propulsive",
+    "heel m/s",
+    "slip mm",
+    "hip N m/kg",
+    "trainer N",
+    "RMS deg",
+    "belt m/s",
+)  # the columns of the walks on the zero-force belt
 TARGETS = (
     "targets: humps >= 1.08 x the valley, peak <= 1.35, >= 0.25 from 5 to 40 % of stance, "
     "<= 25 BW/s, braking >= -0.3 BW, stance 0.55 to 0.67, flight <= 0.01, hip <= 1.4 N m/kg, "
@@ -121,34 +134,53 @@ def walk_loads(the_scenario, rollout):
     }
 
 
+def grid(assignments, strides):
+    """{condition: its row of the table (a dict), or why it has none (a str)} of the walks
+    under ``assignments``."""
+    scenarios = []
+    for keys in CONDITIONS.values():
+        base = scenario.load("treadmill-walk", [*keys, *assignments])
+        duration = strides * base.reference.stride_time
+        scenarios.append(scenario.load(
+            "treadmill-walk", [*keys, *assignments, f"duration={duration}",
+                               f"metrics.start={SETTLED * base.reference.stride_time}"],
+        ))  # fmt: skip
+    rows = {}
+    results = batch.run_batch(scenarios, keep_rollouts=True)
+    for name, result in zip(CONDITIONS, results, strict=True):
+        rollout = result.rollout
+        if rollout is None or rollout.diverged:
+            rows[name] = f"{result.status}: {rollout.message if rollout else result.error}"
+        else:
+            rows[name] = walk_loads(result.scenario, rollout)
+    return rows
+
+
+def table(rows, columns=None):
+    """Markdown of ``grid``'s rows: every column, or ``columns``."""
+    header, lines = None, []
+    for name, row in rows.items():
+        if isinstance(row, str):
+            lines.append([name, row])
+            continue
+        row = {key: row[key] for key in columns or row}
+        header = header or ["condition", *row]
+        lines.append([name, *(f"{v:.2f}" if isinstance(v, float) else str(v)
+                              for v in row.values())])  # fmt: skip
+    width = len(header) if header else 2
+    return tables.markdown([line + [""] * (width - len(line)) for line in lines], header)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--strides", type=int, default=7, help="strides per walk")
     parser.add_argument("--set", action="append", default=[], help="KEY=VALUE for every walk")
     parser.add_argument("--out", default="runs/walking_grid", help="folder for figures.md")
     args = parser.parse_args()
-    scenarios = []
-    for assignments in CONDITIONS.values():
-        base = scenario.load("treadmill-walk", [*assignments, *args.set])
-        duration = args.strides * base.reference.stride_time
-        scenarios.append(scenario.load(
-            "treadmill-walk", [*assignments, *args.set, f"duration={duration}",
-                               f"metrics.start={SETTLED * base.reference.stride_time}"],
-        ))  # fmt: skip
-    results = batch.run_batch(scenarios, keep_rollouts=True)
-    header, lines = None, []
-    for name, result in zip(CONDITIONS, results, strict=True):
-        rollout = result.rollout
-        if rollout is None or rollout.diverged:
-            lines.append([name, f"{result.status}: {rollout.message if rollout else result.error}"])
-            continue
-        row = walk_loads(result.scenario, rollout)
-        header = header or ["condition", *row]
-        lines.append([name, *(f"{v:.2f}" if isinstance(v, float) else str(v)
-                              for v in row.values())])  # fmt: skip
-    width = len(header) if header else 2
-    lines = [line + [""] * (width - len(line)) for line in lines]
-    tables.write_figures(args.out, {"walking_grid.loads": tables.markdown(lines, header)})
+    balanced = table(grid([*args.set, "treadmill.speed=zero-force"], args.strides), ZERO_FORCE)
+    figures = {"walking_grid.loads": table(grid(args.set, args.strides)),
+               "walking_grid.zero_force": balanced}  # fmt: skip
+    tables.write_figures(args.out, figures)
     print(f"\n{TARGETS}")
 
 

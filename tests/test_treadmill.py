@@ -14,7 +14,7 @@ import pytest
 
 from exo.core.load import HIP
 from exo.physics import gait
-from exo.sim import env, metrics, plant, references, scenario, simulation
+from exo.sim import batch, env, metrics, plant, references, scenario, simulation
 from exo.sim.domains import treadmill
 
 SETTLED_STRIDES = 3  # the strides before the checks
@@ -211,3 +211,49 @@ def test_the_environment_acts_on_both_hips():
     assert timestep.observation["measured_hip_angle"].shape == (2,)
     timestep = environment.step(np.zeros(2))
     assert np.isfinite(timestep.reward)
+
+
+def test_the_zero_force_belt_leaves_the_trainer_no_mean_fore_aft_force():
+    """``treadmill.speed = "zero-force"``, found with its own controller (prompt, no learning),
+    balances the walk of the scenario's controller (the angle 0.5 s late, stride learning)
+    on treadmill-walk and on a 1.55 m, 50 kg subject at a 1.3 s stride: over the whole
+    strides after the third the trainer's mean fore-aft force is within 2 N of zero, where
+    the stance foot's speed leaves it 11 and 23 N; by momentum balance it is the belt's mean
+    fore-aft force on the feet, reversed."""
+    walks = []
+    for condition in ([], ["subject.height=1.55", "subject.mass=50", "reference.stride_time=1.3"]):
+        stride = scenario.load("treadmill-walk", condition).reference.stride_time
+        timing = [f"duration={7 * stride}", f"metrics.start={SETTLED_STRIDES * stride}"]
+        walks += [scenario.load("treadmill-walk", [*condition, *timing, f"treadmill.speed={v}"])
+                  for v in ("stance", "zero-force")]  # fmt: skip
+    results = batch.run_batch(walks, keep_rollouts=True)
+    for stance, balanced in zip(results[::2], results[1::2], strict=True):
+        forces = {}
+        for result in (stance, balanced):
+            rows = settled(result.scenario, result.rollout)
+            trainer = result.rollout.column("trainer_force")[rows].mean()
+            belt = sum(result.rollout.column(f"grf_x{s}")[rows] for _, s in treadmill.SIDES)
+            assert trainer == pytest.approx(-belt.mean(), abs=1.0)
+            model = plant.plant_model(result.scenario)
+            speed = -model.geom_surfacevel[model.geom("belt").id, 0]
+            assert result.metrics["belt_speed_m_per_s"] == pytest.approx(speed, rel=1e-12)
+            forces[result.scenario.treadmill.speed] = trainer
+        print(f"trainer's mean force: {forces}")
+        assert 5.0 < -forces["stance"] < 30.0
+        assert abs(forces["zero-force"]) < 2.0
+        assert balanced.metrics["belt_speed_m_per_s"] > stance.metrics["belt_speed_m_per_s"]
+
+
+@pytest.mark.parametrize(
+    ("assignments", "words"),
+    [
+        (["treadmill.speed=7"], ("treadmill.speed", "0 to 5", "zero-force")),
+        (["treadmill.speed=fast"], ("treadmill.speed", "stance", "zero-force")),
+        (["treadmill.speed=zero-force", "reference.kind=step"], ("treadmill.speed", "gait")),
+    ],
+)
+def test_bad_belt_speeds_are_one_line_naming_the_key_and_range(assignments, words):
+    with pytest.raises(scenario.ScenarioError) as error:
+        scenario.load("treadmill-walk", assignments)
+    message = str(error.value)
+    assert "\n" not in message and all(word in message for word in words)

@@ -161,10 +161,11 @@ class WearerSettings(_Section):
 class TreadmillSettings(_Section):
     """The treadmill domain's belt, harness and the trainer's hold on the pelvis."""
 
-    speed: float | None = Field(
-        None, ge=0, le=5,
-        description="belt speed, m/s; default: the gait's stance foot's mean speed, from its "
-        "heel strike to the other foot's",
+    speed: Annotated[float, Field(ge=0, le=5)] | Literal["stance", "zero-force"] = Field(
+        "stance",
+        description="belt speed, m/s, 0 to 5; or stance: the gait's stance foot's mean speed "
+        "with the pelvis held, from its heel strike to the other foot's; or zero-force: where "
+        "the trainer holds the walking pelvis with no mean fore-aft force (found by short walks)",
     )  # fmt: skip
     trainer_stiffness: float = Field(
         2e4, gt=0, le=1e7,
@@ -434,6 +435,15 @@ class Scenario(_Section):
                 )
         if "observer" in sections and controller.observer.load_bandwidth > 0:
             _load_observable(self)
+        if (
+            self.domain == "treadmill"
+            and self.treadmill.speed == "zero-force"
+            and (reference.kind != "gait")
+        ):
+            raise ValueError(
+                "scenario key 'treadmill.speed' = zero-force needs reference.kind gait (a walk "
+                f"to balance; this scenario's is {reference.kind}): set a speed in m/s"
+            )
         if reference.kind == "chirp" and reference.sweep_time == 0:
             fill(reference, "reference", "sweep_time", self.duration)
         if "current" in sections and controller.current.sweep_time == 0:
@@ -609,7 +619,8 @@ def _format_error(error):
     kind = None
     if loc[:1] == ["reference"] and len(loc) > 1 and loc[1] in REFERENCE_SETTINGS:
         kind = loc.pop(1)  # the tagged union's member
-    key = ".".join(loc)
+    key = ".".join(part for part in loc if part.isidentifier() or part.isdigit())  # not a
+    # union's member ("constrained-float" of a number or a word)
     if first["type"] == "union_tag_invalid":
         return (
             f"scenario key '{key}.kind': must be {_either(REFERENCE_SETTINGS)} "

@@ -8,9 +8,11 @@ weight; both legs scaled as the hip-exo leg is (:func:`exo.physics.leg.scale`), 
 hydraulic servo with its own controller, the knees and ankles a person's (the normative
 moments and an impedance, ``wearer.joints = "human"``) or stiff servos, the right leg half a
 stride behind the left; four sole spheres on each foot against a belt whose surface moves
-backwards at ``treadmill.speed`` (MuJoCo's ``surfacevel``). The trainer carries the
-exoskeleton's own weight (MuJoCo's ``gravcomp`` on its bodies), so the feet carry the body
-weight less the harness's support.
+backwards at ``treadmill.speed`` (MuJoCo's ``surfacevel``; by default the stance foot's
+speed, or the one at which the trainer holds the pelvis with no mean fore-aft force, found
+by short walks: :func:`zero_force_speed`). The trainer carries the exoskeleton's own
+weight (MuJoCo's ``gravcomp`` on its bodies), so the feet carry the body weight less the
+harness's support.
 
 The guide's travel is limited (its stops catch a walker whose legs give way). The gait is
 the normative one made treadmill-consistent (:func:`stance_correction`, ``docs/physics.md``
@@ -23,10 +25,14 @@ the belt in swing and lets the unloading foot leave it gradually in pre-swing.
 """
 
 import importlib.resources
+import json
 import math
+import threading
+import warnings
 
 import mujoco
 import numpy as np
+import scipy.optimize
 
 from exo.core import cache
 from exo.core.load import HIP
@@ -104,6 +110,22 @@ ANKLE_DAMPING_RATIO = 3.0  # of the wearer's ankle servos: at 1 the ankle bounce
 RIGHT_EXO_RGBA = [0.1, 0.22, 0.4, 1.0]  # the left's is the leg's own: models/common/materials.xml
 CONTACT_NETFORCE = 3  # a contact sensor's intprm[1] for reduce="netforce"
 STOP_MARGIN = 1e-3  # m or rad: a pelvis joint this close to its range's end is on the stop
+# The belt's zero-force speed is found on the scenario's walker (these sections of it) with
+# the hips under one controller for all, one that follows the gait within 0.07 deg on every
+# walker of scripts/walking_grid.py: treadmill-walk's, prompt, without learning, on the
+# load-pressure servo (the hydraulics' other settings the scenario's)
+PHYSICAL = ("domain", "timestep", "subject", "wearer", "plant", "treadmill", "cuffs", "reference")
+CALIBRATION = (
+    "plant.hydraulics.servo_model=load-pressure", "controller.kind=observer-smc",
+    "controller.load_model=leg", "controller.smc.lambda1=1e4", "controller.smc.lambda2=200",
+    "controller.smc.reaching_gain=30", "controller.observer.load_bandwidth=500",
+    "sensor.delay=0", "sensor.pressure_delay=0",
+)  # fmt: skip
+SETTLE_STRIDES = 2  # strides after the reference's ramp before the force is measured
+FORCE_STRIDES = 3  # strides over which the mean fore-aft force is measured
+SPEED_STEP = 0.05  # of the stance foot's speed: the steps that bracket the zero
+SPEED_RANGE = (0.7, 1.5)  # x the stance foot's speed: where the zero is sought
+SPEED_TOLERANCE = 1e-3  # m/s: of the speed found (about 0.5 N of mean force on treadmill-walk)
 GAIT_LOADS = (  # (metric, exo.sim.walk_analysis.summary's figure): the scored stances' loads
     ("first_hump_bw", "first_hump"),
     ("valley_bw", "valley"),
@@ -244,6 +266,9 @@ def nominal_model(scenario):
 
 
 _CORRECTIONS = {}  # (height, table, pelvic tilt, amplitude scale) -> _corrected_series(...)
+_SPEEDS = {}  # the calibration walk's settings (JSON) -> zero_force_speed(...)
+_KEY_LOCKS = {}  # the same key -> a lock: one thread computes its speed
+_CALIBRATION_LOCK = threading.Lock()  # over _KEY_LOCKS
 # What the fit depends on besides its key: the walker's geometry and the normative gait.
 _FIT_SOURCES = (
     "exo.core",
@@ -395,13 +420,113 @@ def _corrected_series(scenario):
     return {"coefficients": coefficients, "travel": travel}
 
 
+def stance_speed(scenario):
+    """The gait's stance foot's mean speed with the pelvis held, m/s: its travel per stride
+    (:func:`stance_correction`) over the stride time."""
+    return stance_correction(scenario)[1] / scenario.reference.stride_time
+
+
 def belt_speed(scenario):
-    """The belt's speed, m/s: ``treadmill.speed``, or matched to the stance foot's."""
-    if scenario.treadmill.speed is not None:
-        return scenario.treadmill.speed
+    """The belt's speed, m/s: ``treadmill.speed`` in m/s, or for a gait the stance foot's
+    (:func:`stance_speed`) or the one of zero mean fore-aft force (:func:`zero_force_speed`);
+    0 under a test signal."""
+    speed = scenario.treadmill.speed
+    if not isinstance(speed, str):
+        return speed
     if scenario.reference.kind != "gait":
         return 0.0
-    return stance_correction(scenario)[1] / scenario.reference.stride_time
+    return zero_force_speed(scenario) if speed == "zero-force" else stance_speed(scenario)
+
+
+def _calibration(scenario, speed):
+    """The scenario's walker on a belt at ``speed`` under CALIBRATION, SETTLE_STRIDES and
+    then FORCE_STRIDES long."""
+    from exo.sim import scenario as scenario_module  # imports the domains: not at the top
+
+    raw = scenario_module.to_raw(scenario)
+    physical = {key: raw[key] for key in PHYSICAL if key in raw}
+    stride = scenario.reference.stride_time
+    settle = (math.ceil(scenario.reference.ramp_time / stride) + SETTLE_STRIDES) * stride
+    timing = [f"treadmill.speed={float(speed)!r}", f"metrics.start={settle!r}",
+              f"duration={settle + FORCE_STRIDES * stride!r}"]  # fmt: skip
+    return scenario_module.validate(
+        scenario_module.apply_assignments(physical, [*CALIBRATION, *timing])
+    )
+
+
+def _mean_fore_aft_force(scenario, speed):
+    """The belt's mean fore-aft force on both feet over the calibration's last strides, N
+    (None if the walker fell)."""
+    from exo.sim import simulation  # imports the domains: not at the top
+
+    walk = _calibration(scenario, speed)
+    rollout = simulation.simulate(walk)
+    if rollout.diverged:
+        return None
+    measured = rollout.column("t") >= walk.metrics.start
+    return float(sum(rollout.column(f"grf_x{suffix}")[measured] for _, suffix in SIDES).mean())
+
+
+class _NoZero(Exception):
+    """The calibration's walker fell, or its speed left SPEED_RANGE."""
+
+
+def _calibrated_speed(scenario):
+    """What :func:`zero_force_speed` returns, computed, as {"speed"}: the mean fore-aft
+    force's zero bracketed in steps of SPEED_STEP from the stance foot's speed (the force
+    falls as the belt speeds up), then found by Brent's method to SPEED_TOLERANCE; the
+    stance foot's speed, with a warning, where the walker falls or no zero lies within
+    SPEED_RANGE."""
+    stance = stance_speed(scenario)
+
+    def force(speed):
+        if not SPEED_RANGE[0] <= speed / stance <= SPEED_RANGE[1]:
+            raise _NoZero()
+        value = _mean_fore_aft_force(scenario, speed)
+        if value is None:
+            raise _NoZero()
+        return value
+
+    step = SPEED_STEP * stance
+    try:
+        low, high = stance, stance + step
+        at_low, at_high = force(low), force(high)
+        while at_low * at_high > 0:
+            if at_high > 0:  # the belt too slow at both: the zero is faster
+                low, at_low, high = high, at_high, high + step
+                at_high = force(high)
+            else:
+                high, at_high, low = low, at_low, low - step
+                at_low = force(low)
+        found = scipy.optimize.brentq(force, low, high, xtol=SPEED_TOLERANCE)
+    except _NoZero:
+        warnings.warn(
+            "treadmill: no belt speed of zero mean fore-aft force found (the walker fell or "
+            f"none lies within {SPEED_RANGE[0]:g} to {SPEED_RANGE[1]:g} x the stance foot's "
+            f"speed); the belt runs at the stance foot's speed, {stance:.3f} m/s",
+            stacklevel=2,
+        )
+        return {"speed": stance}
+    return {"speed": found}
+
+
+def zero_force_speed(scenario):
+    """The belt's speed, m/s, at which the walker of ``scenario`` (its subject, wearer, gait,
+    plant, trainer and cuffs; the hips under CALIBRATION, the same for every controller)
+    leaves the trainer no mean fore-aft force: short walks from the stance foot's speed
+    bracket it, Brent's method finds it (``docs/physics.md`` §9). Kept in memory
+    and on disk."""
+    key = json.dumps(_calibration(scenario, 0.0).model_dump(mode="json"), sort_keys=True)
+    with _CALIBRATION_LOCK:
+        lock = _KEY_LOCKS.setdefault(key, threading.Lock())
+    with lock:  # a batch's threads find each speed once, different ones at once
+        if key not in _SPEEDS:
+            fit = cache.arrays(
+                "treadmill-belt", cache.digest(_FIT_SOURCES, key),
+                lambda: _calibrated_speed(scenario),
+            )  # fmt: skip
+            _SPEEDS[key] = float(fit["speed"])
+    return _SPEEDS[key]
 
 
 def reference(scenario):
@@ -437,12 +562,12 @@ def animate(model, data, t):
 
 
 def scores(rollout, scenario, scored):
-    """The walk's metrics over the scored rows (None without any): each foot's stance
-    fraction (vertical force above STANCE_FORCE, as a force plate detects contact), the
-    peak and the mean of the vertical ground reactions (the mean against the weight the
-    harness leaves to the feet), the mean fore-aft one (what the trainer's guide holds the
-    pelvis against: 0 when the belt runs at the gait's speed), the hips' peak mechanical
-    power and the energy the two servos draw from the supply per stride
+    """The belt's speed (m/s), and the walk's metrics over the scored rows (None without
+    any): each foot's stance fraction (vertical force above STANCE_FORCE, as a force plate
+    detects contact), the peak and the mean of the vertical ground reactions (the mean
+    against the weight the harness leaves to the feet), the mean fore-aft one (what the
+    trainer holds the pelvis against: 0 on the ``zero-force`` belt), the hips' peak
+    mechanical power and the energy the two servos draw from the supply per stride
     (:meth:`exo.physics.hydraulics.HydraulicParameters.supply_flow`); then the gait loads
     of the stances that strike in the scored rows (:mod:`exo.sim.walk_analysis`, in body
     weights and per kg): the vertical reaction's humps, valley and peak, the steepest
@@ -452,8 +577,10 @@ def scores(rollout, scenario, scored):
         "peak_grf_n", "mean_grf_n", "weight_carried_ratio", "mean_fore_aft_grf_n",
         "peak_hip_power_w", "hydraulic_energy_per_stride_j",
     ]  # fmt: skip
+    belt = {"belt_speed_m_per_s": float(belt_speed(scenario))}
     if not scored.any():
-        return dict.fromkeys(keys + [key for key, _ in GAIT_LOADS]) | cuffs.scores(rollout, scored)
+        empty = dict.fromkeys(keys + [key for key, _ in GAIT_LOADS])
+        return empty | belt | cuffs.scores(rollout, scored)
     vertical = np.stack([rollout.column(f"grf{suffix}")[scored] for _, suffix in SIDES])
     fore_aft = sum(rollout.column(f"grf_x{suffix}")[scored] for _, suffix in SIDES)
     carried = (1 - scenario.wearer.body_weight_support) * body_weight(scenario.subject)
@@ -475,7 +602,7 @@ def scores(rollout, scenario, scored):
         start=float(rollout.column("t")[scored][0]), threshold=STANCE_FORCE,
     )  # fmt: skip
     result.update((key, loads[name]) for key, name in GAIT_LOADS)
-    return result | cuffs.scores(rollout, scored)
+    return result | belt | cuffs.scores(rollout, scored)
 
 
 def fallen(model, data):
