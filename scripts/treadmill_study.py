@@ -10,7 +10,7 @@ Markdown tables, each row's RMS / max hip error (both hips together), each hip's
 stance fractions; writes the table as CSV and the learning's RMS error stride by stride as
 a figure. Then the belt's speed: the mean fore-aft ground reaction (what the trainer's
 springs hold) and the errors of the SMC at delay 0 and of the scenario's controller at
-0.5 s, about the domain's default.
+0.5 s, about the domain's default (the stance foot's speed) and at the zero-force belt.
 
 Usage: python scripts/treadmill_study.py [--out DIR] [--figure PNG] [--set KEY=VALUE ...]
 """
@@ -119,8 +119,11 @@ def main():
     )  # fmt: skip
     print(f"wrote {figure_path}")
 
-    matched = treadmill.belt_speed(scenario.load("treadmill-walk", args.assignments))
+    walk = scenario.load("treadmill-walk", args.assignments)
+    matched = treadmill.stance_speed(walk)
+    balanced = treadmill.zero_force_speed(walk)
     speeds = sorted(round(matched + step, 4) for step in (0.0, *SPEED_STEPS))
+    speeds.append(round(balanced, 4))
     conditions = {"smc, delay 0": [*CASES["smc on the measurements"], "sensor.delay=0"],
                   "the scenario's (observer-smc, 0.5 s)": []}  # fmt: skip
     belt = [
@@ -132,12 +135,11 @@ def main():
     lines = []
     for name in conditions:
         measured = [next(outcomes).metrics for _ in speeds]
-        if name.startswith("smc"):
-            forces = (tables.fixed(m["mean_fore_aft_grf_n"]) for m in measured)
-            lines.append(["mean fore-aft GRF, N", *forces])
+        forces = (tables.fixed(m["mean_fore_aft_grf_n"]) for m in measured)
+        lines.append([f"mean fore-aft GRF, N: {name}", *forces])
         lines.append([f"RMS deg: {name}", *(tables.sig(m["rms_error_deg"]) for m in measured)])
-    header = ["belt (m/s)", *(f"{v:.4g}" + (" (default)" if v == round(matched, 4) else "")
-                              for v in speeds)]  # fmt: skip
+    names = {round(matched, 4): " (stance, default)", round(balanced, 4): " (zero-force)"}
+    header = ["belt (m/s)", *(f"{v:.4g}" + names.get(v, "") for v in speeds)]
     figures["treadmill_study.belt"] = tables.markdown(lines, header)
     tables.write_figures(args.out, figures)
 

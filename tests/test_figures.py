@@ -19,6 +19,17 @@ def test_figure_blocks_read_back_and_cells_keep_escaped_bars():
     assert tables.cells(SHOWN) == [["case", "value"], ["a", "1.0 / 2"], ["b", "x \\| y"]]
 
 
+def test_a_new_figures_empty_block_reads_as_empty_and_keeps_the_text_after_it():
+    """A block added empty for ``--update`` to fill ends at its own marker, not the next's."""
+    text = (
+        "intro\n" + tables.figure("study.new", "") + "\nkept\n" + tables.figure("study.one", SHOWN)
+    )
+    assert tables.read_figures(text) == {"study.new": "", "study.one": SHOWN}
+    filled = text.replace(tables.figure("study.new", ""), tables.figure("study.new", SHOWN))
+    assert tables.read_figures(filled) == {"study.new": SHOWN, "study.one": SHOWN}
+    assert "\nkept\n" in filled
+
+
 def test_a_moved_cell_is_named_by_its_row_and_column_and_nothing_else_is():
     now = tables.markdown([["a", "1.1 / 2"], ["b", "x \\| y"]], ["case", "value"])
     assert figures.moved_cells("study.one", SHOWN, now) == [

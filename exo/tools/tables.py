@@ -26,7 +26,7 @@ def markdown(rows, header):
     )
 
 
-FIGURE = re.compile(r"<!-- figure: (\S+) -->\n(.*?)\n<!-- /figure -->", re.S)
+FIGURE = re.compile(r"<!-- figure: (\S+) -->\n(.*?)\n?<!-- /figure -->", re.S)  # or empty
 
 
 def sig(value, digits=3):
@@ -45,8 +45,10 @@ def fixed(value, decimals=1):
 
 
 def figure(name, text):
-    """``text`` (a Markdown table) between the markers that name it in the README."""
-    return f"<!-- figure: {name} -->\n{text.strip()}\n<!-- /figure -->"
+    """``text`` (a Markdown table) between the markers that name it in the README; a new
+    figure's block is empty until ``scripts/figures.py --update`` fills it."""
+    body = f"{text.strip()}\n" if text.strip() else ""
+    return f"<!-- figure: {name} -->\n{body}<!-- /figure -->"
 
 
 def read_figures(text):
