@@ -8,6 +8,7 @@ terminated (SIGTERM), finished work kept and no temporary file left.
 
 import argparse
 import contextlib
+import faulthandler
 import math
 import os
 import pathlib
@@ -719,6 +720,8 @@ def catch_interrupts():
 
 
 def main(argv=None):
+    faulthandler.enable()  # a crash in native code (MuJoCo, the GL driver, the compiled
+    # loop) prints each thread's Python stack to stderr instead of nothing
     catch_interrupts()
     try:
         args = build_parser().parse_args(argv)
