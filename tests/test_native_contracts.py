@@ -168,3 +168,32 @@ def test_the_bench_reference_replays_the_closed_loops_motion_to_the_last_bit(nam
             plant.plant_model(run), recording, bare=False
         )
     assert deviation == 0.0
+
+
+GUARDED_SCAN = """
+import ctypes, mmap, sys
+import numpy as np
+from exo.sim import native
+page = mmap.PAGESIZE
+region = mmap.mmap(-1, 2 * page)
+start = ctypes.addressof(ctypes.c_char.from_buffer(region))
+libc = ctypes.CDLL(None, use_errno=True)
+libc.mprotect.argtypes = (ctypes.c_void_p, ctypes.c_size_t, ctypes.c_int)
+assert libc.mprotect(start + page, page, 0) == 0  # the page after the struct: PROT_NONE
+struct = start + page - 64  # a 64-byte struct ending where the mapping's readable part ends
+words = np.frombuffer(region, np.uint64, count=8, offset=page - 64)
+words[6] = 0xDEADBEEF  # its pointer field, 48 bytes in
+print(native._pointer_offset(struct, 0xDEADBEEF))
+"""
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="mprotect")
+def test_the_struct_scan_never_reads_past_the_structs_last_page():
+    """The pointer scan behind the native path's struct offsets, on a struct that ends
+    where readable memory ends (a guard page after it): it finds the field and reads no
+    byte of the guard page (in a process of its own: a read past the struct kills it)."""
+    result = subprocess.run(
+        [sys.executable, "-c", GUARDED_SCAN], capture_output=True, text=True, check=False
+    )
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "48"

@@ -20,6 +20,7 @@ when the call returns.
 """
 
 import ctypes
+import mmap
 import os
 import pathlib
 import sys
@@ -35,17 +36,22 @@ _PROBE_XML = """<mujoco><size nuser_actuator="2"/><worldbody><body><joint name="
 <general joint="j" dyntype="user"/></actuator></mujoco>"""
 _MODEL_FIELDS = ("actuator_user", "actuator_ctrlrange", "actuator_actadr", "actuator_actnum")
 _DATA_FIELDS = ("ctrl", "act", "act_dot", "actuator_length", "actuator_velocity")
-_SCAN_CHUNK = 4096  # bytes
 _SCAN_LIMIT = 1 << 24  # bytes: mjData holds large solver statistics before its pointers
 
 
 def _pointer_offset(struct_address, array_address):
-    """Byte offset of the pointer field that holds ``array_address`` in a struct."""
-    for base in range(0, _SCAN_LIMIT, _SCAN_CHUNK):
-        words = np.frombuffer(ctypes.string_at(struct_address + base, _SCAN_CHUNK), np.uint64)
+    """Byte offset of the pointer field that holds ``array_address`` in a struct, read a
+    memory page at a time: every page read holds some of the struct up to that field, so
+    the scan never reads past the struct's last page (a read across it crashed the process
+    where the struct ended a mapping)."""
+    address = struct_address
+    while address - struct_address < _SCAN_LIMIT:
+        page_end = (address // mmap.PAGESIZE + 1) * mmap.PAGESIZE
+        words = np.frombuffer(ctypes.string_at(address, page_end - address), np.uint64)
         hits = np.flatnonzero(words == array_address)
         if hits.size:
-            return base + 8 * int(hits[0])
+            return address - struct_address + 8 * int(hits[0])
+        address = page_end
     raise LookupError(f"no pointer to {array_address:#x} in the struct at {struct_address:#x}")
 
 

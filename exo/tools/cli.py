@@ -720,8 +720,9 @@ def catch_interrupts():
 
 
 def main(argv=None):
-    faulthandler.enable()  # a crash in native code (MuJoCo, the GL driver, the compiled
-    # loop) prints each thread's Python stack to stderr instead of nothing
+    with contextlib.suppress(AttributeError, OSError, ValueError):  # a stderr with no file
+        faulthandler.enable()  # a crash in native code (MuJoCo, the GL driver, the compiled
+        # loop) prints each thread's Python stack to stderr instead of nothing
     catch_interrupts()
     try:
         args = build_parser().parse_args(argv)
