@@ -6,7 +6,10 @@ checked) is run once for the module; a second run with more body-weight support 
 balance is not a coincidence of one setting.
 """
 
+import json
 import math
+import subprocess
+import sys
 
 import mujoco
 import numpy as np
@@ -257,3 +260,26 @@ def test_bad_belt_speeds_are_one_line_naming_the_key_and_range(assignments, word
         scenario.load("treadmill-walk", assignments)
     message = str(error.value)
     assert "\n" not in message and all(word in message for word in words)
+
+
+def test_a_walker_that_cannot_balance_the_belt_runs_at_the_stance_speed_with_one_warning(
+    tmp_path,
+):
+    """On a 2 MPa supply the hips cannot carry the walk: the zero-force search's walks
+    fall, so the run says so in one line and its belt runs at the stance foot's speed (a
+    failed search is not kept on disk: a later process tries again and says it again)."""
+    keys = ["treadmill.speed=zero-force", "plant.hydraulics.supply_pressure=2e6"]
+    stance = treadmill.stance_speed(scenario.load("treadmill-walk", keys))
+    for attempt in ("first", "second"):
+        out = tmp_path / attempt
+        command = [sys.executable, "-m", "exo", "run", "treadmill-walk", "--out", str(out)]
+        run = subprocess.run(
+            command + [f"--set={key}" for key in [*keys, "duration=0.3"]],
+            capture_output=True, text=True, check=False,
+        )  # fmt: skip
+        assert run.returncode == 0, run.stderr
+        lines = [line for line in run.stderr.splitlines() if "zero-force" in line]
+        assert len(lines) == 1 and lines[0].startswith("exo: warning: treadmill.speed")
+        assert f"{stance:.3f} m/s" in lines[0]
+        metrics = json.loads((out / "metrics.json").read_text())
+        assert metrics["belt_speed_m_per_s"] == pytest.approx(stance, rel=1e-12)

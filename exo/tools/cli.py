@@ -14,6 +14,7 @@ import os
 import pathlib
 import signal
 import sys
+import warnings
 
 from exo.sim import scenario
 from exo.tools import files
@@ -719,7 +720,13 @@ def catch_interrupts():
     sys.unraisablehook = _unraisable
 
 
+def _one_line_warning(message, category, filename, lineno, file=None, line=None):
+    """A Python warning (a library's, or the treadmill's belt search) as the CLI's line."""
+    print(f"exo: warning: {message}", file=sys.stderr)
+
+
 def main(argv=None):
+    warnings.showwarning = _one_line_warning
     with contextlib.suppress(AttributeError, OSError, ValueError):  # a stderr with no file
         faulthandler.enable()  # a crash in native code (MuJoCo, the GL driver, the compiled
         # loop) prints each thread's Python stack to stderr instead of nothing

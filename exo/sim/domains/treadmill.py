@@ -474,9 +474,8 @@ class _NoZero(Exception):
 def _calibrated_speed(scenario):
     """What :func:`zero_force_speed` returns, computed, as {"speed"}: the mean fore-aft
     force's zero bracketed in steps of SPEED_STEP from the stance foot's speed (the force
-    falls as the belt speeds up), then found by Brent's method to SPEED_TOLERANCE; the
-    stance foot's speed, with a warning, where the walker falls or no zero lies within
-    SPEED_RANGE."""
+    falls as the belt speeds up), then found by Brent's method to SPEED_TOLERANCE; raises
+    _NoZero where the walker falls or no zero lies within SPEED_RANGE."""
     stance = stance_speed(scenario)
 
     def force(speed):
@@ -488,44 +487,45 @@ def _calibrated_speed(scenario):
         return value
 
     step = SPEED_STEP * stance
-    try:
-        low, high = stance, stance + step
-        at_low, at_high = force(low), force(high)
-        while at_low * at_high > 0:
-            if at_high > 0:  # the belt too slow at both: the zero is faster
-                low, at_low, high = high, at_high, high + step
-                at_high = force(high)
-            else:
-                high, at_high, low = low, at_low, low - step
-                at_low = force(low)
-        found = scipy.optimize.brentq(force, low, high, xtol=SPEED_TOLERANCE)
-    except _NoZero:
-        warnings.warn(
-            "treadmill: no belt speed of zero mean fore-aft force found (the walker fell or "
-            f"none lies within {SPEED_RANGE[0]:g} to {SPEED_RANGE[1]:g} x the stance foot's "
-            f"speed); the belt runs at the stance foot's speed, {stance:.3f} m/s",
-            stacklevel=2,
-        )
-        return {"speed": stance}
-    return {"speed": found}
+    low, high = stance, stance + step
+    at_low, at_high = force(low), force(high)
+    while at_low * at_high > 0:
+        if at_high > 0:  # the belt too slow at both: the zero is faster
+            low, at_low, high = high, at_high, high + step
+            at_high = force(high)
+        else:
+            high, at_high, low = low, at_low, low - step
+            at_low = force(low)
+    return {"speed": scipy.optimize.brentq(force, low, high, xtol=SPEED_TOLERANCE)}
 
 
 def zero_force_speed(scenario):
     """The belt's speed, m/s, at which the walker of ``scenario`` (its subject, wearer, gait,
     plant, trainer and cuffs; the hips under CALIBRATION, the same for every controller)
     leaves the trainer no mean fore-aft force: short walks from the stance foot's speed
-    bracket it, Brent's method finds it (``docs/physics.md`` §9). Kept in memory
-    and on disk."""
+    bracket it, Brent's method finds it (``docs/physics.md`` §9). Kept in memory and on
+    disk. Where the walker falls or no zero lies within SPEED_RANGE: the stance foot's
+    speed, with a warning (kept in memory only, so each process says it)."""
     key = json.dumps(_calibration(scenario, 0.0).model_dump(mode="json"), sort_keys=True)
     with _CALIBRATION_LOCK:
         lock = _KEY_LOCKS.setdefault(key, threading.Lock())
     with lock:  # a batch's threads find each speed once, different ones at once
         if key not in _SPEEDS:
-            fit = cache.arrays(
-                "treadmill-belt", cache.digest(_FIT_SOURCES, key),
-                lambda: _calibrated_speed(scenario),
-            )  # fmt: skip
-            _SPEEDS[key] = float(fit["speed"])
+            try:
+                fit = cache.arrays(
+                    "treadmill-belt", cache.digest(_FIT_SOURCES, key),
+                    lambda: _calibrated_speed(scenario),
+                )  # fmt: skip
+                _SPEEDS[key] = float(fit["speed"])
+            except _NoZero:
+                _SPEEDS[key] = stance_speed(scenario)
+                warnings.warn(
+                    "treadmill.speed = zero-force: no belt speed of zero mean fore-aft force "
+                    "found (the walker fell, or none lies within "
+                    f"{SPEED_RANGE[0]:g} to {SPEED_RANGE[1]:g} x the stance foot's speed); "
+                    f"the belt runs at the stance foot's speed, {_SPEEDS[key]:.3f} m/s",
+                    stacklevel=2,
+                )
     return _SPEEDS[key]
 
 
