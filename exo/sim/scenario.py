@@ -435,11 +435,8 @@ class Scenario(_Section):
                 )
         if "observer" in sections and controller.observer.load_bandwidth > 0:
             _load_observable(self)
-        if (
-            self.domain == "treadmill"
-            and self.treadmill.speed == "zero-force"
-            and (reference.kind != "gait")
-        ):
+        balanced = self.domain == "treadmill" and self.treadmill.speed == "zero-force"
+        if balanced and reference.kind != "gait":
             raise ValueError(
                 "scenario key 'treadmill.speed' = zero-force needs reference.kind gait (a walk "
                 f"to balance; this scenario's is {reference.kind}): set a speed in m/s"

@@ -110,7 +110,7 @@ ANKLE_DAMPING_RATIO = 3.0  # of the wearer's ankle servos: at 1 the ankle bounce
 RIGHT_EXO_RGBA = [0.1, 0.22, 0.4, 1.0]  # the left's is the leg's own: models/common/materials.xml
 CONTACT_NETFORCE = 3  # a contact sensor's intprm[1] for reduce="netforce"
 STOP_MARGIN = 1e-3  # m or rad: a pelvis joint this close to its range's end is on the stop
-# The belt's zero-force speed is found on the scenario's walker (these sections of it) with
+# The belt's zero-force speed is found on the scenario's walker (these keys of it) with
 # the hips under one controller for all, one that follows the gait within 0.07 deg on every
 # walker of scripts/walking_grid.py: treadmill-walk's, prompt, without learning, on the
 # load-pressure servo (the hydraulics' other settings the scenario's)
