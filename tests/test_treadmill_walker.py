@@ -14,7 +14,7 @@ from exo.sim.domains import parts, treadmill
 
 # the sole's contact as docs/physics.md gives it (the treadmill's feet)
 SOLREF = (0.08, 1.0)
-SOLIMP = (0.001, 0.95, 0.03, 0.5, 2.0)
+SOLIMP = (0.001, 0.95, 0.03, 0.25, 2.0)
 FRICTION = 0.8
 
 

@@ -50,12 +50,13 @@
         <geom material="exo"/>
       </default>
       <!-- the sole's contact spheres: a heel pad and shoe midsole whose force rises from zero
-           with penetration (solimp: impedance from ~0 to 0.95 over 30 mm, power 2; docs/
-           physics.md, the treadmill's feet); priority 1 over the belt, so these parameters are
-           the contact's; only they collide (contype 1, against the belt's conaffinity 1) -->
+           with penetration (solimp: impedance from ~0 to 0.95 over 30 mm, power 2, turning at
+           7.5 mm; docs/physics.md, the treadmill's feet); priority 1 over the belt, so these
+           parameters are the contact's; only they collide (contype 1, against the belt's
+           conaffinity 1) -->
       <default class="sole">
         <geom type="sphere" size=".02" contype="1" conaffinity="0" condim="3" priority="1"
-              friction="0.8 0.005 0.0001" solref="0.08 1" solimp="0.001 0.95 0.03 0.5 2"
+              friction="0.8 0.005 0.0001" solref="0.08 1" solimp="0.001 0.95 0.03 0.25 2"
               material="sole"/>
       </default>
       <default class="wearer_servo">

@@ -20,8 +20,10 @@ the normative one made treadmill-consistent (:func:`stance_correction`, ``docs/p
 over the belt at a speed that varies by a factor of two through stance, and the swinging
 foot would pass 2 mm over the belt; a few degrees at the hip from heel strike to the other
 foot's (the opposite at the ankle, so the foot keeps its pitch) make the stance foot move
-backwards at one speed, which the belt's matches, and a lift of the knee and ankle clears
-the belt in swing and lets the unloading foot leave it gradually in pre-swing.
+backwards at one speed, which the belt's matches, a lift of the knee and ankle clears
+the belt in swing and lets the unloading foot leave it gradually in pre-swing, and in late
+stance the knee and ankle round the stance sole's height off, so that the pelvis rolls over
+the forefoot instead of dropping off the heel.
 """
 
 import importlib.resources
@@ -92,6 +94,12 @@ SWING_WINDOW = (0.68, 0.95)  # of the stride: the swing, clear of lift-off and l
 # rises from 0 to CLEARANCE (4 % before the normative foot-off at 62 %), so that the posed
 # push-off does not prop the pelvis up while the other leg lands (docs/physics.md §9)
 LIFT_OFF = 0.58
+# of the stride: from mid-stance to the lift-off the stance sole's height under the hip is
+# held to its own Gaussian-smoothed curve (sigma ROLL_SMOOTHING), lowered where the heel's
+# rise would drop the pelvis: the posed pelvis fell at 0.31 m/s off the heel at 45 % and the
+# landing heel caught it (docs/physics.md §9)
+ROLL_WINDOW = (0.30, LIFT_OFF)
+ROLL_SMOOTHING = 0.05
 
 CLEARANCE = 0.02  # m: the least the swinging sole passes over the belt
 PHASES = 1000  # samples of the stride for the corrections
@@ -118,7 +126,7 @@ PHYSICAL = ("domain", "timestep", "subject", "wearer", "plant", "treadmill", "cu
 CALIBRATION = (
     "plant.hydraulics.servo_model=load-pressure", "controller.kind=observer-smc",
     "controller.load_model=leg", "controller.smc.lambda1=1e4", "controller.smc.lambda2=200",
-    "controller.smc.reaching_gain=30", "controller.observer.load_bandwidth=500",
+    "controller.smc.reaching_gain=30", "controller.observer.load_bandwidth=300",
     "sensor.delay=0", "sensor.pressure_delay=0",
 )  # fmt: skip
 SETTLE_STRIDES = 2  # strides after the reference's ramp before the force is measured
@@ -346,8 +354,9 @@ def _correction(scenario):
     """(the hip's, the knee's and the ankle's corrections in rad over PHASES phases of the
     stride, the belt's travel per stride in m): the hip's from the normative gait's slip
     (to first order: the angle that swings the foot back by it, iterated), then the knee's
-    and the ankle's lift, iterated on the posed leg until it clears the belt in swing and
-    leaves it gradually from LIFT_OFF."""
+    and the ankle's least motion, iterated on the posed leg, that clears the belt in swing,
+    leaves it gradually from LIFT_OFF and rolls the stance sole over ROLL_WINDOW, and the
+    hip's again on the rolled leg."""
     settings = scenario.reference
     periodic = references.reference(settings.model_copy(update={"stride_time": 1.0}))
     past_ramp = math.ceil(settings.ramp_time) + 1.0  # whole strides: the periodic gait
@@ -366,33 +375,45 @@ def _correction(scenario):
     least = np.where(swing, CLEARANCE, np.where(lifting, CLEARANCE * rising, -np.inf))
     other = (np.arange(PHASES) + PHASES // 2) % PHASES  # the other leg, half a stride on
     held = order[window[order]]  # the window's phases in their order
-    hip = np.zeros(PHASES)
-    for _ in range(HIP_ITERATIONS):
-        posed = normative + np.outer(hip, [1.0, 0.0, -1.0])  # the ankle keeps the foot's pitch
-        speed, drop, _, _ = _measure(foot, posed, with_lift=False)
-        slip = np.zeros(PHASES)  # the stance foot's lead over a belt at its mean speed, m
-        slip[held] = np.cumsum(speed[held] - speed[held].mean()) / PHASES
-        hip += _smooth(np.where(window, -slip / drop, 0.0), LOCK_SMOOTHING)
-    knee, ankle = np.zeros(PHASES), np.zeros(PHASES)
+    rolling = (phases >= ROLL_WINDOW[0]) & (phases <= ROLL_WINDOW[1])
+    hip, knee, ankle = np.zeros(PHASES), np.zeros(PHASES), np.zeros(PHASES)
+
+    def lock():
+        """The hip's belt lock, iterated on the leg posed with the knee's and ankle's
+        corrections so far (the ankle keeps the foot's pitch)."""
+        for _ in range(HIP_ITERATIONS):
+            posed = normative + np.stack([hip, knee, ankle - hip], axis=1)
+            speed, drop, _, _ = _measure(foot, posed, with_lift=False)
+            slip = np.zeros(PHASES)  # the stance foot's lead over a belt at its mean speed, m
+            slip[held] = np.cumsum(speed[held] - speed[held].mean()) / PHASES
+            hip[:] += _smooth(np.where(window, -slip / drop, 0.0), LOCK_SMOOTHING)
+        return speed
+
+    lock()
+    rolled = None  # the stance sole's height to roll along, m
     for _ in range(ITERATIONS):
         angles = normative + np.stack([hip, knee, ankle - hip], axis=1)
-        speed, _, height, lift = _measure(foot, angles)
+        _, _, height, lift = _measure(foot, angles)
+        if rolled is None:
+            rolled = _smooth(height, ROLL_SMOOTHING)
         clearance = height - height[other]  # the swing sole over the stance sole, m
-        short = np.maximum(least - clearance, 0.0)
-
-        if short.max() < CLEARANCE_TOLERANCE:
+        short = np.maximum(least - clearance, 0.0)  # m the sole must rise
+        short -= np.where(rolling, np.maximum(height - rolled, 0.0), 0.0)  # or fall
+        if np.abs(short).max() < CLEARANCE_TOLERANCE:
             break
         share = lift / (lift**2).sum(axis=1, keepdims=True)  # the least knee and ankle motion
         knee += _smooth(short * share[:, 0], LIFT_SMOOTHING)
         ankle += _smooth(short * share[:, 1], LIFT_SMOOTHING)
+    speed = lock()  # again: the roll moves the stance sole (11.6 % off the belt's speed)
     return hip, knee, ankle, -speed[window].mean()
 
 
 def stance_correction(scenario):
     """(hip, knee, ankle and hip-moment Fourier coefficients of the treadmill-consistent
     gait, the belt's travel per stride in m): the normative series with the hip corrected
-    in stance (the ankle oppositely, keeping the foot's pitch), and the knee and ankle lifting
-    the swinging foot where it would pass within CLEARANCE of the belt."""
+    in stance (the ankle oppositely, keeping the foot's pitch), the knee and ankle lifting
+    the swinging foot where it would pass within CLEARANCE of the belt and rolling the stance
+    sole off its heel in late stance."""
     settings = scenario.reference
     key = (scenario.subject.height, scenario.subject.table, settings.pelvic_tilt,
            settings.amplitude_scale)  # fmt: skip
