@@ -18,7 +18,7 @@ import pytest
 from exo.core.load import HIP
 from exo.physics import gait
 from exo.sim import batch, env, metrics, plant, references, scenario, simulation
-from exo.sim.domains import treadmill
+from exo.sim.domains import parts, treadmill
 
 SETTLED_STRIDES = 3  # the strides before the checks
 
@@ -180,6 +180,62 @@ def test_the_stance_foot_moves_with_the_belt_and_the_swinging_foot_clears_it():
     print(f"mid-stance speed: median {np.median(speeds):.4f} m/s, max deviation {deviation:.3%}")
     assert deviation < 0.1
     assert min(clearances) > 0.008
+
+
+def test_the_posed_pelvis_stops_falling_before_the_other_heel_lands():
+    """The treadmill's gait posed on the compiled model, both legs: the pelvis riding the
+    lowest of the eight sole spheres. In the last 5 % before the other heel's strike it
+    falls at most 0.1 m/s (0.04 rolled; the unrolled stance sole dropped it at up to 0.23),
+    so the landing heel does not catch a falling pelvis; and it moves as a person's pelvis
+    does, rising and falling by 2 to 5 cm a stride."""
+    the_scenario = matched()
+    model = plant.plant_model(the_scenario)
+    reference = treadmill.reference(the_scenario)
+    data = mujoco.MjData(model)
+    stride = the_scenario.reference.stride_time
+    soles = [model.geom(f"{side}{name}").id for side, _ in treadmill.SIDES
+             for name in parts.SOLES]  # fmt: skip
+
+    def pelvis_height(t):
+        for hip, side in enumerate(("left", "right")):
+            angles = [q[0] for q in references.leg_reference(reference, hip, HIP, t)]
+            for joint, value in zip(("hip", "knee", "ankle"), angles, strict=True):
+                data.qpos[model.joint(f"{side}_{joint}").qposadr[0]] = value
+        mujoco.mj_kinematics(model, data)
+        return -min(data.geom_xpos[g, 2] - model.geom_size[g, 0] for g in soles)
+
+    step = 0.005  # of the stride
+    phases = np.arange(0.0, 1.0, step)
+    height = np.array([pelvis_height((4 + phase) * stride) for phase in phases])
+    speed = np.gradient(height, step * stride)
+    before_strike = ((phases >= 0.45) & (phases < 0.5)) | (phases >= 0.95)
+    print(f"posed pelvis: fastest fall before a strike {-speed[before_strike].min():.3f} m/s")
+    assert speed[before_strike].min() > -0.1
+    assert 0.02 < np.ptp(height) < 0.05
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "assignments",
+    [["wearer.body_weight_support=0"], ["subject.height=1.95", "subject.mass=100"]],
+    ids=["unsupported", "1.95 m, 100 kg"],
+)
+def test_the_hardest_walkers_load_their_feet_as_people_do(assignments):
+    """The issue's walking targets where the walker missed them most (without support, and
+    on the heaviest subject): the steepest loading rate at the trace's 1 kHz at most 25 BW/s
+    (people about 10), the stance hip moment at most 1.4 N m/kg, a double hump (each hump
+    at least 1.08 times the valley) peaking at most 1.35 carried weights, and at least 0.25
+    of them from 5 to 40 % of stance."""
+    the_scenario = scenario.load(
+        "treadmill-walk", [*assignments, "duration=7.7", "metrics.start=3.3"]
+    )
+    scores = metrics.compute(simulation.simulate(the_scenario), the_scenario)
+    carried = 1 - the_scenario.wearer.body_weight_support  # body weights
+    assert scores["loading_rate_bw_per_s"] <= 25.0
+    assert scores["stance_hip_moment_nm_per_kg"] <= 1.4
+    assert scores["peak_grf_bw"] <= 1.35 * carried
+    assert scores["early_stance_min_bw"] >= 0.25 * carried
+    assert min(scores["first_hump_bw"], scores["second_hump_bw"]) >= 1.08 * scores["valley_bw"]
 
 
 def test_the_plant_is_rebuilt_when_the_gait_changes_the_belt():

@@ -95,9 +95,9 @@ SWING_WINDOW = (0.68, 0.95)  # of the stride: the swing, clear of lift-off and l
 # push-off does not prop the pelvis up while the other leg lands (docs/physics.md §9)
 LIFT_OFF = 0.58
 # of the stride: from mid-stance to the lift-off the stance sole's height under the hip is
-# held to its own Gaussian-smoothed curve (sigma ROLL_SMOOTHING), lowered where the heel's
-# rise would drop the pelvis: the posed pelvis fell at 0.31 m/s off the heel at 45 % and the
-# landing heel caught it (docs/physics.md §9)
+# held to its own Gaussian-smoothed curve (sigma ROLL_SMOOTHING) where it lies above it: the
+# heel hands the pelvis to the forefoot earlier, and in the last 5 % before the other heel's
+# strike the posed pelvis falls at 0.04 m/s instead of 0.23 to 0.04 (docs/physics.md §9)
 ROLL_WINDOW = (0.30, LIFT_OFF)
 ROLL_SMOOTHING = 0.05
 
