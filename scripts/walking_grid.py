@@ -99,6 +99,8 @@ def walk_loads(the_scenario, rollout):
                 np.diff(force[first:last]).max() * rate / weight,
                 fore_aft[first:last].min() / weight, fore_aft[first:last].max() / weight,
             ))  # fmt: skip
+    if not shapes:
+        return "no whole stance in the scored strides"
     shapes = np.array(shapes)
     hip_moment = 0.0
     phase = (t[rows] / stride) % 1.0
@@ -167,8 +169,8 @@ def table(rows, columns=None):
         header = header or ["condition", *row]
         lines.append([name, *(f"{v:.2f}" if isinstance(v, float) else str(v)
                               for v in row.values())])  # fmt: skip
-    width = len(header) if header else 2
-    return tables.markdown([line + [""] * (width - len(line)) for line in lines], header)
+    header = header or ["condition", "outcome"]  # no walk came through
+    return tables.markdown([line + [""] * (len(header) - len(line)) for line in lines], header)
 
 
 def main():
@@ -177,6 +179,8 @@ def main():
     parser.add_argument("--set", action="append", default=[], help="KEY=VALUE for every walk")
     parser.add_argument("--out", default="runs/walking_grid", help="folder for figures.md")
     args = parser.parse_args()
+    if args.strides <= SETTLED:
+        parser.error(f"--strides must be more than {SETTLED} (the strides before the scored ones)")
     balanced = table(grid([*args.set, "treadmill.speed=zero-force"], args.strides), ZERO_FORCE)
     figures = {"walking_grid.loads": table(grid(args.set, args.strides)),
                "walking_grid.zero_force": balanced}  # fmt: skip
