@@ -133,6 +133,15 @@ def matched(assignments=()):
     return scenario.validate(scenario.apply_assignments(raw, assignments))
 
 
+def pose(model, data, reference, t):
+    """Both legs of the compiled model at the gait's angles of time t (s), kinematics only."""
+    for hip, side in enumerate(("left", "right")):
+        angles = [q[0] for q in references.leg_reference(reference, hip, HIP, t)]
+        for joint, value in zip(("hip", "knee", "ankle"), angles, strict=True):
+            data.qpos[model.joint(f"{side}_{joint}").qposadr[0]] = value
+    mujoco.mj_kinematics(model, data)
+
+
 def test_the_stance_foot_moves_with_the_belt_and_the_swinging_foot_clears_it():
     """Kinematics of the treadmill's gait on the plant's own leg: through mid-stance (10 to
     45 % of the stride, clear of the belt-locked window's eased ends) the sole's contact
@@ -147,13 +156,6 @@ def test_the_stance_foot_moves_with_the_belt_and_the_swinging_foot_clears_it():
     soles = {side: [model.geom(f"{side}_{n}").id for n in ("heel", "toe")]
              for side in ("left", "right")}  # fmt: skip
 
-    def pose(t):
-        for hip, side in enumerate(("left", "right")):
-            angles = [q[0] for q in references.leg_reference(reference, hip, HIP, t)]
-            for joint, value in zip(("hip", "knee", "ankle"), angles, strict=True):
-                data.qpos[model.joint(f"{side}_{joint}").qposadr[0]] = value
-        mujoco.mj_kinematics(model, data)
-
     def lowest(side):
         heights = [data.geom_xpos[g, 2] - model.geom_size[g, 0] for g in soles[side]]
         geom = soles[side][int(np.argmin(heights))]
@@ -164,13 +166,13 @@ def test_the_stance_foot_moves_with_the_belt_and_the_swinging_foot_clears_it():
     speeds, clearances = [], []
     for phase in np.arange(0.0, 1.0, 0.005):
         t = start + phase * stride
-        pose(t)
+        pose(model, data, reference, t)
         geom, height = lowest("left")
         if 0.1 <= phase <= 0.45:
             local = data.geom_xmat[geom].reshape(3, 3).T @ [0, 0, -model.geom_size[geom, 0]]
             x = []
             for moved in (t - step, t + step):
-                pose(moved)
+                pose(model, data, reference, moved)
                 x.append((data.geom_xpos[geom] + data.geom_xmat[geom].reshape(3, 3) @ local)[0])
             speeds.append((x[1] - x[0]) / (2 * step))
         elif 0.7 <= phase <= 0.9:
@@ -197,11 +199,7 @@ def test_the_posed_pelvis_stops_falling_before_the_other_heel_lands():
              for name in parts.SOLES]  # fmt: skip
 
     def pelvis_height(t):
-        for hip, side in enumerate(("left", "right")):
-            angles = [q[0] for q in references.leg_reference(reference, hip, HIP, t)]
-            for joint, value in zip(("hip", "knee", "ankle"), angles, strict=True):
-                data.qpos[model.joint(f"{side}_{joint}").qposadr[0]] = value
-        mujoco.mj_kinematics(model, data)
+        pose(model, data, reference, t)
         return -min(data.geom_xpos[g, 2] - model.geom_size[g, 0] for g in soles)
 
     step = 0.005  # of the stride
