@@ -49,7 +49,7 @@ from typing import Literal, NamedTuple
 import numpy as np
 from pydantic import Field
 
-from exo.core.fourier import fourier
+from exo.core.fourier import fourier_pair
 from exo.core.kernel import kernel
 from exo.core.settings import Settings
 
@@ -152,7 +152,7 @@ def correction(gains, state, t):
         return 0.0, 0.0, 0.0, 0.0
     rate = 2.0 * math.pi / gains.period
     coefficients = blocks(gains, state)
-    v, v1, v2, v3 = fourier(coefficients, LEARNT, rate, t)
+    (v, v1, v2, v3), (d, d1, d2, d3) = fourier_pair(coefficients, LEARNT, CHANGE, rate, t)
     ramp = RAMP * gains.period
     x = (t - updated) / ramp
     share, s1, s2, s3 = 1.0, 0.0, 0.0, 0.0  # the eased share and its time derivatives
@@ -161,7 +161,6 @@ def correction(gains, state, t):
         s1 = 6.0 * x * (1.0 - x) / ramp
         s2 = (6.0 - 12.0 * x) / (ramp * ramp)
         s3 = -12.0 / (ramp * ramp * ramp)
-    d, d1, d2, d3 = fourier(coefficients, CHANGE, rate, t)
     return (
         v + share * d,
         v1 + share * d1 + s1 * d,

@@ -42,6 +42,24 @@ def test_hip_moment_is_flexion_positive():
     assert at_push_off == pytest.approx(-data["hip_moment_Nm_per_kg"][28], abs=0.1)
 
 
+@pytest.mark.parametrize("lag", [0.0, 0.55])
+def test_a_legs_moments_follow_the_normative_data_and_ramp_in_from_nothing(lag):
+    data = gait.normative()
+    columns = ("hip_moment_Nm_per_kg", "knee_moment_Nm_per_kg", "ankle_moment_Nm_per_kg")
+    steady = reference(ramp=1e-9, stride=1.0)
+    for sample, percent in enumerate(data["percent_gait"]):
+        t = 1.0 + percent / 100 + lag  # a stride in, past the ramp
+        _, moments = gait.leg_gait(steady, t, lag, steady.starts)
+        table = [-data[column][sample] for column in columns]  # the table is extensor positive
+        np.testing.assert_allclose(moments, table, atol=0.1)
+    ramping = reference(ramp=1.0, stride=1.0)
+    assert gait.leg_gait(ramping, 0.0, lag, ramping.starts)[1] == (0.0, 0.0, 0.0)
+    halfway = gait.smoothstep(0.5)[0]
+    ramped = gait.leg_gait(ramping, 0.5, lag, ramping.starts)[1]
+    full = gait.leg_gait(steady, 0.5, lag, steady.starts)[1]
+    np.testing.assert_allclose(ramped, halfway * np.array(full), rtol=1e-12)
+
+
 @pytest.mark.parametrize("joint", [gait.HIP, gait.KNEE, gait.ANKLE])
 @pytest.mark.parametrize("order", [1, 2, 3])
 def test_derivatives_through_ramp_and_gait_match_finite_differences(joint, order):

@@ -132,7 +132,8 @@ def sit_to_stand(angle, cycle_time, t):
 @kernel
 def fourier_leg(coefficients, omega, t):
     """:func:`fourier` of the hip, knee and ankle series at once, sharing the harmonics'
-    cosines and sines: (value and three derivatives) of each joint."""
+    cosines and sines: (value and three derivatives) of each joint, then the values of the
+    three moments."""
     c1 = math.cos(omega * t)
     s1 = math.sin(omega * t)
     c = 1.0
@@ -140,6 +141,9 @@ def fourier_leg(coefficients, omega, t):
     hip0 = coefficients[HIP, 0, 0]
     knee0 = coefficients[KNEE, 0, 0]
     ankle0 = coefficients[ANKLE, 0, 0]
+    hip_moment = coefficients[HIP_MOMENT, 0, 0]
+    knee_moment = coefficients[KNEE_MOMENT, 0, 0]
+    ankle_moment = coefficients[ANKLE_MOMENT, 0, 0]
     hip1 = hip2 = hip3 = knee1 = knee2 = knee3 = ankle1 = ankle2 = ankle3 = 0.0
     for k in range(1, coefficients.shape[2]):
         c, s = c * c1 - s * s1, s * c1 + c * s1
@@ -163,10 +167,14 @@ def fourier_leg(coefficients, omega, t):
         ankle1 += w * odd
         ankle2 -= w2 * even
         ankle3 -= w2 * w * odd
+        hip_moment += coefficients[HIP_MOMENT, 0, k] * c + coefficients[HIP_MOMENT, 1, k] * s
+        knee_moment += coefficients[KNEE_MOMENT, 0, k] * c + coefficients[KNEE_MOMENT, 1, k] * s
+        ankle_moment += coefficients[ANKLE_MOMENT, 0, k] * c + coefficients[ANKLE_MOMENT, 1, k] * s
     return (
         (hip0, hip1, hip2, hip3),
         (knee0, knee1, knee2, knee3),
         (ankle0, ankle1, ankle2, ankle3),
+        (hip_moment, knee_moment, ankle_moment),
     )
 
 
@@ -217,32 +225,32 @@ def joint_reference(gait, joint, t):
 
 
 @kernel
-def leg_references(gait, t, lag, starts):
-    """The hip's, the knee's and the ankle's (q, q', q'', q''') at time t (s) of a leg whose
-    gait runs ``lag`` s behind, ramped in from ``starts`` (its series at t = 0, unscaled);
-    the periodic series are evaluated together."""
+def leg_gait(gait, t, lag, starts):
+    """(pose, moments) at time t (s) of a leg whose gait runs ``lag`` s behind: the pose is
+    the hip's, the knee's and the ankle's (q, q', q'', q''') ramped in from ``starts`` (its
+    series at t = 0, unscaled), the moments the normative hip, knee and ankle moments
+    (N m/kg, signed as their joints' angles) ramped in from nothing; every series is
+    evaluated together."""
     if gait.kind == SIT_TO_STAND:
-        return (
+        pose = (
             joint_reference(gait, HIP, t - lag), joint_reference(gait, KNEE, t - lag),
             joint_reference(gait, ANKLE, t - lag),
         )  # fmt: skip
+        return pose, (0.0, 0.0, 0.0)
     omega = 2.0 * math.pi / gait.stride_time
-    hip, knee, ankle = fourier_leg(gait.coefficients, omega, t - lag)
+    hip, knee, ankle, moments = fourier_leg(gait.coefficients, omega, t - lag)
     ramp = ramp_terms(gait, t)
-    return (
+    pose = (
         shaped(gait, HIP, hip, ramp, starts[HIP]), shaped(gait, KNEE, knee, ramp, starts[KNEE]),
         shaped(gait, ANKLE, ankle, ramp, starts[ANKLE]),
     )  # fmt: skip
+    return pose, (ramp[0] * moments[0], ramp[0] * moments[1], ramp[0] * moments[2])
 
 
 @kernel
-def joint_moment(gait, moment, t, lag):
-    """A normative moment (HIP_MOMENT, KNEE_MOMENT or ANKLE_MOMENT; N m/kg, signed as its
-    joint's angle) at t of a leg ``lag`` s behind, ramped in from nothing."""
-    if gait.kind == SIT_TO_STAND:
-        return 0.0
-    series = fourier(gait.coefficients, moment, 2.0 * math.pi / gait.stride_time, t - lag)
-    return shaped(gait, moment, series, ramp_terms(gait, t), 0.0)[0]
+def leg_references(gait, t, lag, starts):
+    """The pose of :func:`leg_gait`."""
+    return leg_gait(gait, t, lag, starts)[0]
 
 
 def series_at(coefficients, stride_time, t):

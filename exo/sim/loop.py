@@ -29,7 +29,7 @@ import mujoco
 
 from exo.controllers import registry
 from exo.core.kernel import kernel
-from exo.physics.gait import HIP_MOMENT, joint_moment, leg_references
+from exo.physics.gait import HIP_MOMENT, leg_gait
 from exo.sim.references import Reference, leg_reference
 
 RUNNING, NOT_FINITE, BEYOND_ANGLE = 0, 1, 2  # loop status; the last two: diverged
@@ -270,7 +270,7 @@ def run_steps(
             if not periodic:
                 pose = leg_reference(cfg.reference, servo, driven, t)
             else:  # from the gait's parts alone: a call copies the whole Reference it is given
-                pose = leg_references(gait, t, lags[servo], starts[servo])
+                pose, moments = leg_gait(gait, t, lags[servo], starts[servo])
                 for joint in range(layout.wearer_joints):
                     if index[JOINT_LEG, joint] == servo:
                         ctrl[index[JOINT_CTRL, joint]] = wearer_joint_target(pose, layout, joint)
@@ -279,8 +279,7 @@ def run_steps(
                 for wearer in range(layout.wearers):
                     if index[WEARER_SERVO, wearer] == servo:
                         series = index[WEARER_MOMENT, wearer]
-                        moment = joint_moment(gait, series, t, lags[servo])
-                        torque = layout.value[WEARER_GAIN, wearer] * moment
+                        torque = layout.value[WEARER_GAIN, wearer] * moments[series - HIP_MOMENT]
                         ctrl[index[WEARER_CTRL, wearer]] = torque
                         if series == HIP_MOMENT:
                             last[servo_column(servo, WEARER_TORQUE)] = torque
