@@ -86,12 +86,16 @@ def test_the_human_wearers_joints_are_a_persons():
     assert stiff.actuator("left_knee").gainprm[0] == 1e4
 
 
-def test_the_human_wearers_feedforward_is_the_normative_moment_scaled():
+@pytest.mark.parametrize("subject", [[], ["subject.height=1.95", "subject.mass=100"]])
+def test_the_human_wearers_feedforward_is_the_normative_moment_scaled(subject):
     """The knee and ankle motors' torque in the closed loop: the data table's moment (N m/kg,
-    signed as the joint's angle) at the leg's phase, times the weight the feet carry."""
-    the_scenario = scenario.load("treadmill-walk", ["duration=1.0"])
+    signed as the joint's angle) at the leg's phase, times the weight the feet carry and the
+    subject's height over the 1.75 m the moments per kg are taken at (moments scale with
+    weight times length)."""
+    the_scenario = scenario.load("treadmill-walk", ["duration=1.0", *subject])
     runner = simulation.ClosedLoop(the_scenario)
     carried_mass = (1 - the_scenario.wearer.body_weight_support) * the_scenario.subject.mass
+    carried_mass *= the_scenario.subject.height / 1.75
     data = gait.normative()
     percent = data["percent_gait"] / 100
     stride = the_scenario.reference.stride_time

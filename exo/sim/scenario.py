@@ -125,8 +125,10 @@ class WearerSettings(_Section):
     optional own hip torque."""
 
     hip_torque_fraction: float = Field(
-        0.0, ge=0, le=2, description="the wearer's hip torque as a fraction of the normative moment"
-    )
+        0.0, ge=0, le=2,
+        description="the wearer's hip torque as a fraction of the normative moment (per kg, "
+        "scaled to the subject's height)",
+    )  # fmt: skip
     joints: Literal["servo", "human"] = Field(
         "human",
         description="treadmill: the wearer's knee and ankle: servo (stiff position servos) or "

@@ -36,7 +36,8 @@ def model_parts(scenario):
     """The Parts the loop drives: the hip's servo, the knee and ankle, the wearer's torque."""
     wearers = ()
     if scenario.wearer.hip_torque_fraction > 0:
-        gain = scenario.wearer.hip_torque_fraction * scenario.subject.mass
+        subject = scenario.subject
+        gain = gait.moment_gain(scenario.wearer.hip_torque_fraction * subject.mass, subject.height)
         wearers = (parts.WearerTorque(f"{LEG_PREFIX}wearer_hip", 0, gain),)
     the_parts = parts.Parts(servos=(HIP,), wearer_joints=WEARER_JOINTS, wearers=wearers)
     return cuffs.model_parts(the_parts, scenario.cuffs)

@@ -153,19 +153,18 @@ GAIT_LOADS = (  # (metric, exo.sim.walk_analysis.summary's figure): the scored s
 
 def model_parts(scenario):
     """Both hips' servos, both legs' knees and ankles, the wearer's torques (a human
-    wearer's knee and ankle moments, scaled to the weight the feet carry; the own hip
-    moment), the gauges."""
-    wearer, mass = scenario.wearer, scenario.subject.mass
+    wearer's knee and ankle moments, scaled to the weight the feet carry and the subject's
+    height; the own hip moment), the gauges."""
+    wearer, mass, height = scenario.wearer, scenario.subject.mass, scenario.subject.height
     wearers = []
     for s, (p, _) in enumerate(SIDES):
         if wearer.joints == "human":
-            carried = (1 - wearer.body_weight_support) * mass
+            carried = gait.moment_gain((1 - wearer.body_weight_support) * mass, height)
             wearers += [parts.WearerTorque(f"{p}wearer_{name}", s, carried, moment)
                         for name, moment in HUMAN_MOMENTS]  # fmt: skip
         if wearer.hip_torque_fraction > 0:
-            wearers.append(
-                parts.WearerTorque(f"{p}wearer_hip", s, wearer.hip_torque_fraction * mass)
-            )
+            own = gait.moment_gain(wearer.hip_torque_fraction * mass, height)
+            wearers.append(parts.WearerTorque(f"{p}wearer_hip", s, own))
     walker = parts.Parts(
         servos=HIPS, wearer_joints=WEARER_JOINTS, wearers=tuple(wearers), gauges=GAUGES
     )
