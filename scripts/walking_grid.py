@@ -8,7 +8,9 @@ strides, the whole strides after the first three measured at the trace's own rat
 averaging). Prints a Markdown table: each foot's vertical reaction (first hump, valley,
 second hump, peak, the least from 5 to 40 % of stance, all in carried weights), the loading
 rate (BW/s), the braking and propulsive peaks (BW), stance and flight (of the stride), the
-touches of a swinging foot (contacts shorter than a tenth of the stride), the heel's
+touches of a swinging foot (contacts shorter than a tenth of the stride; a contact that
+resumes within :data:`exo.sim.walk_analysis.SHORTEST_SWING` of the last one's end continues
+it, as a toe rolling off the belt across the contact threshold does), the heel's
 speed over the belt at strike (m/s) and its slip (mm; :mod:`exo.sim.walk_analysis`), the
 stance hip moment (N m/kg), the weight carried over whole strides (of the weight less the
 support), the mean trainer force (N) and the hips' RMS error (deg); then the same walks
@@ -61,13 +63,6 @@ TARGETS = (
 )
 
 
-def stances(loaded):
-    """(first, past the last) rows of every stance of one foot that begins and ends."""
-    starts = np.flatnonzero(loaded[1:] & ~loaded[:-1]) + 1
-    ends = np.flatnonzero(~loaded[1:] & loaded[:-1]) + 1
-    return [(a, ends[ends > a][0]) for a in starts if (ends > a).any()]
-
-
 def walk_loads(the_scenario, rollout):
     """The row of the table for one rollout (a dict), measured over its settled strides."""
     t = rollout.column("t")
@@ -84,7 +79,7 @@ def walk_loads(the_scenario, rollout):
         fore_aft = rollout.column(f"grf_x{suffix}")
         vertical[suffix] = force
         loaded[suffix] = force > treadmill.STANCE_FORCE
-        for first, last in stances(loaded[suffix]):
+        for first, last in walk_analysis.contacts(t, force, treadmill.STANCE_FORCE):
             if t[first] < SETTLED * stride or t[last] >= strides * stride:
                 continue
             if t[last] - t[first] < BLIP * stride:

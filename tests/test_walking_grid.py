@@ -6,6 +6,12 @@ import pathlib
 import subprocess
 import sys
 
+import numpy as np
+import pytest
+
+from exo.sim import scenario, simulation, walk_analysis
+from exo.sim.domains import treadmill
+
 SCRIPT = pathlib.Path(__file__).resolve().parent.parent / "scripts" / "walking_grid.py"
 
 
@@ -35,3 +41,33 @@ def test_too_few_strides_to_score_is_one_line_naming_the_option():
         .splitlines()[-1]
         .endswith("--strides must be more than 3 (the strides before the scored ones)")
     )
+
+
+@pytest.mark.slow
+def test_a_toe_rolling_off_across_the_contact_threshold_is_not_a_touch():
+    """The unsupported 1.95 m, 100 kg walker's toe leaves the belt across the 20 N threshold:
+    its contact resumes within SHORTEST_SWING of its end. The grid counts the swinging
+    foot's touches as the package's gait analysis does, that contact part of the stance."""
+    grid = walking_grid()
+    stride = 1.1
+    walk = scenario.load(
+        "treadmill-walk",
+        ["subject.height=1.95", "subject.mass=100", "wearer.body_weight_support=0",
+         f"duration={7 * stride}", f"reference.stride_time={stride}"],
+    )  # fmt: skip
+    rollout = simulation.simulate(walk)
+    t = rollout.column("t")
+    scored = (grid.SETTLED * stride, 7 * stride)
+    resumed = touched = 0
+    for _, side in treadmill.SIDES:
+        force = rollout.column(f"grf{side}")
+        loaded = force > treadmill.STANCE_FORCE
+        ends = t[np.flatnonzero(loaded[:-1] & ~loaded[1:]) + 1]
+        starts = t[np.flatnonzero(~loaded[:-1] & loaded[1:]) + 1]
+        for end in ends[(ends >= scored[0]) & (ends < scored[1])]:
+            later = starts[starts > end]
+            resumed += bool(later.size) and later[0] - end < walk_analysis.SHORTEST_SWING
+        touches = walk_analysis.touches(t, force, treadmill.STANCE_FORCE)
+        touched += sum(scored[0] <= t[run.strike] < scored[1] for run in touches)
+    assert resumed > 0
+    assert grid.walk_loads(walk, rollout)["touches"] == touched
