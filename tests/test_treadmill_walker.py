@@ -71,17 +71,23 @@ def test_a_soles_impedance_rises_from_zero_with_its_depth(depth):
     assert data.ncon > 0
 
 
-def test_the_human_wearers_joints_are_a_persons():
+@pytest.mark.parametrize("subject", [[], ["subject.height=1.95", "subject.mass=100"]])
+def test_the_human_wearers_joints_are_a_persons(subject):
     """Knee and ankle stiffness in the published range of stance quasi-stiffness (order 1 to
-    10 N m/rad per kg of body mass), not the stiff servos of the test stand."""
-    the_scenario = scenario.load("treadmill-walk")
+    10 N m/rad per kg of body mass), not the stiff servos of the test stand; a taller
+    subject's stiffer and more damped per kg as height / 1.75 m (quasi-stiffness goes as
+    weight times height), the 1.75 m subject's 8 and 2.5 N m/rad per kg."""
+    the_scenario = scenario.load("treadmill-walk", subject)
     model = plant.plant_model(the_scenario)
     mass = the_scenario.subject.mass
+    size = the_scenario.subject.height / 1.75
     for prefix, _ in treadmill.SIDES:
-        for name in ("knee", "ankle"):
+        for name, per_kg in (("knee", 8.0), ("ankle", 2.5)):
             servo = model.actuator(f"{prefix}{name}")
             assert 1.0 <= servo.gainprm[0] / mass <= 10.0
+            assert servo.gainprm[0] == pytest.approx(per_kg * mass * size)
             assert servo.biasprm[1] == -servo.gainprm[0]
+            assert servo.biasprm[2] == pytest.approx(-0.5 * mass * size)
     stiff = plant.plant_model(scenario.load("treadmill-walk", ["wearer.joints=servo"]))
     assert stiff.actuator("left_knee").gainprm[0] == 1e4
 

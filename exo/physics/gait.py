@@ -35,8 +35,9 @@ MOMENTS = importlib.resources.files("exo") / "data" / "gait_joint_moments.csv"
 HARMONICS = 10  # every joint within 0.2 deg RMS of the data (max 0.6 deg, the knee)
 HIP, KNEE, ANKLE, HIP_MOMENT, KNEE_MOMENT, ANKLE_MOMENT = range(6)
 GAIT, SIT_TO_STAND = 0, 1
-# m: the stature the normative moments per kg are taken at (normal.gcd does not give its
-# subjects'; the project's reference subject): a moment scales with weight times length
+# m: the stature the per-kg joint moments, stiffnesses and dampings are taken at (normal.gcd
+# does not give its subjects'; the project's reference subject): they scale with weight times
+# length
 MOMENT_HEIGHT = 1.75
 SIT_PHASES = (0.15, 0.45, 0.6, 0.9)  # start flexing, seated, start extending, standing
 
@@ -90,9 +91,10 @@ def coefficients(pelvic_tilt_deg=10.0, harmonics=HARMONICS):
     return np.array([fit(column, harmonics) for column in columns])
 
 
-def moment_gain(mass, height):
-    """N m per N m/kg of normative moment for ``mass`` (kg) of a subject ``height`` (m)
-    tall: the mass times height / MOMENT_HEIGHT, as joint moments scale with body weight
+def scaled_mass(mass, height):
+    """What a per-kg joint quantity taken at MOMENT_HEIGHT (a normative moment, a joint's
+    quasi-stiffness or damping) is multiplied by for ``mass`` (kg) of a subject ``height``
+    (m) tall: the mass times height / MOMENT_HEIGHT, as joint moments scale with body weight
     times leg length (Hof 1996, Gait & Posture 4, 222)."""
     return mass * height / MOMENT_HEIGHT
 

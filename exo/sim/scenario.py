@@ -137,22 +137,22 @@ class WearerSettings(_Section):
     knee_stiffness: float | None = Field(
         None, gt=0, le=1e6,
         description="stiffness of the wearer's knee about the gait, N m/rad; default: 1e4 "
-        "(servo), 8 N m/rad per kg of body mass (human)",
+        "(servo), 8 N m/rad per kg of body mass, times height / 1.75 m (human)",
     )  # fmt: skip
     ankle_stiffness: float | None = Field(
         None, gt=0, le=1e6,
         description="stiffness of the wearer's ankle about the gait, N m/rad; default: 2e3 "
-        "(servo), 2.5 N m/rad per kg of body mass (human)",
+        "(servo), 2.5 N m/rad per kg of body mass, times height / 1.75 m (human)",
     )  # fmt: skip
     knee_damping: float | None = Field(
         None, ge=0, le=1e4,
         description="treadmill: damping of the wearer's knee, N m s/rad; default: critical "
-        "(servo), 0.5 N m s/rad per kg of body mass (human)",
+        "(servo), 0.5 N m s/rad per kg of body mass, times height / 1.75 m (human)",
     )  # fmt: skip
     ankle_damping: float | None = Field(
         None, ge=0, le=1e4,
         description="treadmill: damping of the wearer's ankle, N m s/rad; default: 3x "
-        "critical (servo), 0.5 N m s/rad per kg of body mass (human)",
+        "critical (servo), 0.5 N m s/rad per kg of body mass, times height / 1.75 m (human)",
     )  # fmt: skip
     body_weight_support: float = Field(
         0.3, ge=0, le=1,

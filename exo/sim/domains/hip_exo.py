@@ -37,7 +37,7 @@ def model_parts(scenario):
     wearers = ()
     if scenario.wearer.hip_torque_fraction > 0:
         subject = scenario.subject
-        gain = gait.moment_gain(scenario.wearer.hip_torque_fraction * subject.mass, subject.height)
+        gain = gait.scaled_mass(scenario.wearer.hip_torque_fraction * subject.mass, subject.height)
         wearers = (parts.WearerTorque(f"{LEG_PREFIX}wearer_hip", 0, gain),)
     the_parts = parts.Parts(servos=(HIP,), wearer_joints=WEARER_JOINTS, wearers=wearers)
     return cuffs.model_parts(the_parts, scenario.cuffs)

@@ -82,8 +82,8 @@ SOLE_POINTS = {
     "heel": (-0.03, 0.0, 0.025), "forefoot_medial": (0.15, 0.03, 0.02),
     "forefoot_lateral": (0.13, -0.03, 0.02), "toe": (0.19, 0.015, 0.015),
 }  # fmt: skip
-HUMAN_STIFFNESS = {"knee": 8.0, "ankle": 2.5}  # N m/rad per kg: stance quasi-stiffness
-HUMAN_DAMPING = {"knee": 0.5, "ankle": 0.5}  # N m s/rad per kg
+HUMAN_STIFFNESS = {"knee": 8.0, "ankle": 2.5}  # N m/rad per kg at 1.75 m: stance quasi-stiffness
+HUMAN_DAMPING = {"knee": 0.5, "ankle": 0.5}  # N m s/rad per kg at 1.75 m
 HUMAN_MOMENTS = (("knee", gait.KNEE_MOMENT), ("ankle", gait.ANKLE_MOMENT))
 # of the stride: the sole moves with the belt from its heel strike (phase 0) to the other
 # foot's (0.5); in pre-swing, when the other foot is down too, the unloading foot rolls off
@@ -159,11 +159,11 @@ def model_parts(scenario):
     wearers = []
     for s, (p, _) in enumerate(SIDES):
         if wearer.joints == "human":
-            carried = gait.moment_gain((1 - wearer.body_weight_support) * mass, height)
+            carried = gait.scaled_mass((1 - wearer.body_weight_support) * mass, height)
             wearers += [parts.WearerTorque(f"{p}wearer_{name}", s, carried, moment)
                         for name, moment in HUMAN_MOMENTS]  # fmt: skip
         if wearer.hip_torque_fraction > 0:
-            own = gait.moment_gain(wearer.hip_torque_fraction * mass, height)
+            own = gait.scaled_mass(wearer.hip_torque_fraction * mass, height)
             wearers.append(parts.WearerTorque(f"{p}wearer_hip", s, own))
     walker = parts.Parts(
         servos=HIPS, wearer_joints=WEARER_JOINTS, wearers=tuple(wearers), gauges=GAUGES
@@ -173,7 +173,8 @@ def model_parts(scenario):
 
 def _wearer_joints(spec, wearer, mass, prefix):
     """The wearer's knee and ankle servos: stiff ones (their damping ratio, or the set
-    damping), or a person's stiffness and damping about the gait."""
+    damping), or a person's stiffness and damping about the gait (per kg of ``mass``, the
+    body mass scaled to the subject's height: :func:`exo.physics.gait.scaled_mass`)."""
     for name in ("knee", "ankle"):
         servo = spec.actuator(f"{prefix}{name}")
         stiffness = getattr(wearer, f"{name}_stiffness")
@@ -218,7 +219,9 @@ def _walker_spec(scenario, leg_mass_scale, exo):
             spec.geom(f"{prefix}exo_housing").material = f"{prefix}exo"
         segments = leg.scale(spec, subject, leg_mass_scale, exo, scenario.wearer, prefix)
         cuffs.strap(spec, HIPS[hip], scenario.cuffs)
-        _wearer_joints(spec, scenario.wearer, subject.mass, prefix)
+        _wearer_joints(
+            spec, scenario.wearer, gait.scaled_mass(subject.mass, subject.height), prefix
+        )
         for name, (x, y, radius) in SOLE_POINTS.items():
             sphere = spec.geom(f"{prefix}{name}")
             sphere.pos = [x * k, -side * y * k, (radius - segments.ankle_height / k) * k]
