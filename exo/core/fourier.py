@@ -2,7 +2,8 @@
 compiled loop: the gait's joint series and the stride learning's correction.
 
 ``coefficients`` is float64[series, 2, H+1]: per series the cosines and the sines of the
-harmonics 0 to H.
+harmonics 0 to H. The harmonics' cosines and sines come from one cos/sin pair by the
+angle-addition recurrence.
 """
 
 import math
@@ -11,33 +12,31 @@ from exo.core.kernel import kernel
 
 
 @kernel
+def harmonic(coefficients, index, k, c, s, w, terms):
+    """``terms`` (a value and its three time derivatives) plus harmonic k of series
+    ``index``, whose cosine and sine are c and s now and whose angular frequency is w
+    (rad/s)."""
+    a = coefficients[index, 0, k]
+    b = coefficients[index, 1, k]
+    even = a * c + b * s
+    odd = b * c - a * s
+    value, first, second, third = terms
+    return value + even, first + w * odd, second - w * w * even, third - w * w * w * odd
+
+
+@kernel
 def fourier(coefficients, index, omega, t):
     """Value and three time derivatives of series ``index`` at time t (s), of base angular
-    frequency omega (rad/s).
-
-    The harmonics' cosines and sines come from one cos/sin pair by the angle-addition
-    recurrence.
-    """
+    frequency omega (rad/s)."""
     c1 = math.cos(omega * t)
     s1 = math.sin(omega * t)
     c = 1.0
     s = 0.0
-    value = coefficients[index, 0, 0]
-    first = 0.0
-    second = 0.0
-    third = 0.0
+    terms = (coefficients[index, 0, 0], 0.0, 0.0, 0.0)
     for k in range(1, coefficients.shape[2]):
         c, s = c * c1 - s * s1, s * c1 + c * s1
-        w = k * omega
-        a = coefficients[index, 0, k]
-        b = coefficients[index, 1, k]
-        even = a * c + b * s
-        odd = b * c - a * s
-        value += even
-        first += w * odd
-        second -= w * w * even
-        third -= w * w * w * odd
-    return value, first, second, third
+        terms = harmonic(coefficients, index, k, c, s, k * omega, terms)
+    return terms
 
 
 @kernel
@@ -48,23 +47,10 @@ def fourier_pair(coefficients, first, second, omega, t):
     s1 = math.sin(omega * t)
     c = 1.0
     s = 0.0
-    a0 = coefficients[first, 0, 0]
-    b0 = coefficients[second, 0, 0]
-    a1 = a2 = a3 = b1 = b2 = b3 = 0.0
+    one = (coefficients[first, 0, 0], 0.0, 0.0, 0.0)
+    other = (coefficients[second, 0, 0], 0.0, 0.0, 0.0)
     for k in range(1, coefficients.shape[2]):
         c, s = c * c1 - s * s1, s * c1 + c * s1
-        w = k * omega
-        w2 = w * w
-        even = coefficients[first, 0, k] * c + coefficients[first, 1, k] * s
-        odd = coefficients[first, 1, k] * c - coefficients[first, 0, k] * s
-        a0 += even
-        a1 += w * odd
-        a2 -= w2 * even
-        a3 -= w2 * w * odd
-        even = coefficients[second, 0, k] * c + coefficients[second, 1, k] * s
-        odd = coefficients[second, 1, k] * c - coefficients[second, 0, k] * s
-        b0 += even
-        b1 += w * odd
-        b2 -= w2 * even
-        b3 -= w2 * w * odd
-    return (a0, a1, a2, a3), (b0, b1, b2, b3)
+        one = harmonic(coefficients, first, k, c, s, k * omega, one)
+        other = harmonic(coefficients, second, k, c, s, k * omega, other)
+    return one, other

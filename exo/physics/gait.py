@@ -27,7 +27,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from exo.core.fourier import fourier
+from exo.core.fourier import fourier, harmonic
 from exo.core.kernel import kernel
 
 DATA = importlib.resources.files("exo") / "data" / "gait_normal_walking.csv"
@@ -143,51 +143,29 @@ def sit_to_stand(angle, cycle_time, t):
 
 @kernel
 def fourier_leg(coefficients, omega, t):
-    """:func:`fourier` of the hip, knee and ankle series at once, sharing the harmonics'
-    cosines and sines: (value and three derivatives) of each joint, then the values of the
-    three moments."""
+    """:func:`exo.core.fourier.fourier` of the hip, knee and ankle series at once, sharing
+    the harmonics' cosines and sines: (value and three derivatives) of each joint, then the
+    values of the three moments."""
     c1 = math.cos(omega * t)
     s1 = math.sin(omega * t)
     c = 1.0
     s = 0.0
-    hip0 = coefficients[HIP, 0, 0]
-    knee0 = coefficients[KNEE, 0, 0]
-    ankle0 = coefficients[ANKLE, 0, 0]
+    hip = (coefficients[HIP, 0, 0], 0.0, 0.0, 0.0)
+    knee = (coefficients[KNEE, 0, 0], 0.0, 0.0, 0.0)
+    ankle = (coefficients[ANKLE, 0, 0], 0.0, 0.0, 0.0)
     hip_moment = coefficients[HIP_MOMENT, 0, 0]
     knee_moment = coefficients[KNEE_MOMENT, 0, 0]
     ankle_moment = coefficients[ANKLE_MOMENT, 0, 0]
-    hip1 = hip2 = hip3 = knee1 = knee2 = knee3 = ankle1 = ankle2 = ankle3 = 0.0
     for k in range(1, coefficients.shape[2]):
         c, s = c * c1 - s * s1, s * c1 + c * s1
         w = k * omega
-        w2 = w * w
-        even = coefficients[HIP, 0, k] * c + coefficients[HIP, 1, k] * s
-        odd = coefficients[HIP, 1, k] * c - coefficients[HIP, 0, k] * s
-        hip0 += even
-        hip1 += w * odd
-        hip2 -= w2 * even
-        hip3 -= w2 * w * odd
-        even = coefficients[KNEE, 0, k] * c + coefficients[KNEE, 1, k] * s
-        odd = coefficients[KNEE, 1, k] * c - coefficients[KNEE, 0, k] * s
-        knee0 += even
-        knee1 += w * odd
-        knee2 -= w2 * even
-        knee3 -= w2 * w * odd
-        even = coefficients[ANKLE, 0, k] * c + coefficients[ANKLE, 1, k] * s
-        odd = coefficients[ANKLE, 1, k] * c - coefficients[ANKLE, 0, k] * s
-        ankle0 += even
-        ankle1 += w * odd
-        ankle2 -= w2 * even
-        ankle3 -= w2 * w * odd
+        hip = harmonic(coefficients, HIP, k, c, s, w, hip)
+        knee = harmonic(coefficients, KNEE, k, c, s, w, knee)
+        ankle = harmonic(coefficients, ANKLE, k, c, s, w, ankle)
         hip_moment += coefficients[HIP_MOMENT, 0, k] * c + coefficients[HIP_MOMENT, 1, k] * s
         knee_moment += coefficients[KNEE_MOMENT, 0, k] * c + coefficients[KNEE_MOMENT, 1, k] * s
         ankle_moment += coefficients[ANKLE_MOMENT, 0, k] * c + coefficients[ANKLE_MOMENT, 1, k] * s
-    return (
-        (hip0, hip1, hip2, hip3),
-        (knee0, knee1, knee2, knee3),
-        (ankle0, ankle1, ankle2, ankle3),
-        (hip_moment, knee_moment, ankle_moment),
-    )
+    return hip, knee, ankle, (hip_moment, knee_moment, ankle_moment)
 
 
 @kernel
