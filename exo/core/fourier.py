@@ -11,7 +11,7 @@ import math
 from exo.core.kernel import kernel
 
 
-@kernel
+@kernel(inline=True)
 def harmonic(coefficients, index, k, c, s, w, terms):
     """``terms`` (a value and its three time derivatives) plus harmonic k of series
     ``index``, whose cosine and sine are c and s now and whose angular frequency is w
