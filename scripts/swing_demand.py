@@ -1,0 +1,99 @@
+"""The hip moment a swinging leg needs to follow the gait, by inverse dynamics.
+
+The treadmill walker's left leg (its segments, the exoskeleton's link and cuff and the servo's
+rotor, as the controller's load model reads them: ``exo.core.load``, checked against MuJoCo's
+inverse dynamics in ``tests/test_leg_model.py``) hangs from a fixed hip with its foot off the
+belt and follows, phase by phase, the normative angles at the scenario's stride time and the
+treadmill's corrected gait (the belt lock, the swing's clearance and the roll:
+``exo.sim.domains.treadmill``). Prints, per 2.5 % of the stride from the swing's start to the
+next stride's early stance, the hip moment each needs (N m/kg of body mass, flexion +; the
+normative one split into its inertial and gravity parts) against the normative data's hip
+moment, then each gait's peaks in swing. Where the foot is on the belt the ground carries part
+of the leg: the figures there are what the hip alone would need.
+
+The stance hip holds what the swinging hip pulls on the trunk (docs/physics.md §9): these are
+the loads the stance hip's peaks follow.
+
+Usage: python scripts/swing_demand.py [--set KEY=VALUE ...] (keys of ``treadmill-walk``)
+"""
+
+import argparse
+
+import numpy as np
+
+from exo.core import load
+from exo.physics import gait, leg
+from exo.sim import plant, references, scenario
+from exo.sim.domains import treadmill
+from exo.tools import tables
+
+SCENARIO = "treadmill-walk"
+# of the stride: the swing and the next heel strike
+PHASES = np.round(np.arange(0.55, 1.1, 0.025), 4)
+SWING = (0.62, 1.0)  # of the stride: where the peaks are taken (the foot off the belt)
+
+
+def _moment(model, reference, stride_time, phase):
+    """The hip torque (N m) the leg ``model`` needs at ``phase`` of a whole stride."""
+    t = (np.ceil(reference.gait.ramp_time / stride_time) + 1.0 + phase) * stride_time
+    pose = references.leg_reference(reference, 0, load.HIP, t)
+    inertia, rest, _ = load.joint_load(model, pose[0][0], pose[0][1], pose)
+    return inertia * pose[0][2] + rest
+
+
+def demand(the_scenario, phases=PHASES):
+    """{"normative", "inertial", "gravity", "corrected", "people"}: per phase, the hip moment
+    (N m/kg, flexion +) the left leg of ``the_scenario`` (a treadmill scenario) needs on a fixed
+    hip to follow the normative gait (and its inertial and gravity parts) and the treadmill's
+    corrected gait, and the normative data's hip moment."""
+    legs = leg.leg_model(plant.plant_model(the_scenario), treadmill.SIDES[0][0])
+    with_gravity = load.LoadModel(load.LEG, legs, 0.0, load.HIP)
+    weightless = load.LoadModel(load.LEG, legs._replace(gravity=0.0), 0.0, load.HIP)
+    stride_time = the_scenario.reference.stride_time
+    normative = references.reference(the_scenario.reference)
+    corrected = treadmill.reference(the_scenario)
+    mass = the_scenario.subject.mass
+    data = gait.normative()
+    result = {key: [] for key in ("normative", "inertial", "corrected")}
+    for phase in phases:
+        result["normative"].append(_moment(with_gravity, normative, stride_time, phase) / mass)
+        result["inertial"].append(_moment(weightless, normative, stride_time, phase) / mass)
+        result["corrected"].append(_moment(with_gravity, corrected, stride_time, phase) / mass)
+    result = {key: np.array(values) for key, values in result.items()}
+    result["gravity"] = result["normative"] - result["inertial"]
+    people = -data["hip_moment_Nm_per_kg"]  # the table is extensor positive
+    result["people"] = np.interp(100 * (phases % 1.0), data["percent_gait"], people)
+    return result
+
+
+def table(phases, found):
+    """Markdown table of :func:`demand`'s figures by phase, then the swing's peaks."""
+    rows = [
+        [f"{100 * phase:.1f}"]
+        + [f"{found[key][i]:+.2f}" for key in ("normative", "inertial", "gravity", "corrected")]
+        + [f"{found['people'][i]:+.2f}"]
+        for i, phase in enumerate(phases)
+    ]
+    head = ["% of stride", "normative", "inertial", "gravity", "corrected", "people"]
+    swing = (phases >= SWING[0]) & (phases <= SWING[1])
+    peaks = [
+        f"{key}: {found[key][swing].max():+.2f} / {found[key][swing].min():+.2f}"
+        for key in ("normative", "corrected", "people")
+    ]
+    note = f"\nswing peaks ({100 * SWING[0]:.0f} to {100 * SWING[1]:.0f} %, N m/kg, flexion / "
+    return tables.markdown(rows, head) + note + "extension): " + "; ".join(peaks)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    args = parser.parse_args(argv)
+    try:
+        the_scenario = scenario.load(SCENARIO, args.set)
+    except scenario.ScenarioError as error:
+        parser.exit(2, f"error: {error}\n")
+    print(table(PHASES, demand(the_scenario)))
+
+
+if __name__ == "__main__":
+    main()
