@@ -6,7 +6,6 @@ database, Ctrl-C during the imports, and a full disk at plot.png."""
 
 import csv
 import ctypes
-import importlib.util
 import json
 import math
 import pathlib
@@ -18,10 +17,10 @@ import sys
 import time
 
 import numpy as np
+import project_scripts
 import pytest
 from test_faults import ROOT, RUN_FILES, exo, hidden, listing, one_line, rows, start, wait_for
 
-RIG_LOG = pathlib.Path(__file__).parent.parent / "scripts" / "rig_log.py"
 TINY_TUNE = [
     "--set", "duration=0.6", "--condition", "sensor.delay=0.2", "--holdout", "sensor.delay=0.5",
     "--param", "controller.smc.lambda1=400:6400:log", "--workers", "1",
@@ -125,9 +124,7 @@ def test_render_holds_the_run_folder_a_forced_run_into_it_is_refused(tmp_path):
 @pytest.fixture(scope="module")
 def rig(tmp_path_factory):
     """1 s of the independent rig's log (scripts/rig_log.py): (header lines, rows)."""
-    spec = importlib.util.spec_from_file_location("rig_log", RIG_LOG)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = project_scripts.load("rig_log")
     path = tmp_path_factory.mktemp("rig") / "log.csv"
     module.rig_log(path, seconds=1.0)
     lines = path.read_text().splitlines()

@@ -4,19 +4,15 @@ friction, valve gain and delay, logged at 1 kHz with noise; and its contracts (a
 is a valid log, bad logs exit 2 with one line, keys the log cannot separate are reported,
 not made up)."""
 
-import importlib.util
 import json
-import pathlib
 
+import project_scripts
 import pytest
 
 from exo.sim import scenario
 from exo.tools import cli, identify
 
-RIG_LOG = pathlib.Path(__file__).parent.parent / "scripts" / "rig_log.py"
-_spec = importlib.util.spec_from_file_location("rig_log", RIG_LOG)
-rig_log = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(rig_log)
+rig_log = project_scripts.load("rig_log")
 TABLE_1 = {"bulk_modulus": 7.45e8, "viscous_friction": 850.0, "valve_gain": 1.26e-4}
 RIG, NOISE = rig_log.RIG, rig_log.NOISE
 

@@ -1,22 +1,18 @@
 """``scripts/swing_demand.py``: the swinging leg's hip moment by inverse dynamics."""
 
-import importlib.util
-import pathlib
 import subprocess
 import sys
 
 import numpy as np
+import project_scripts
 
 from exo.sim import scenario
 
-SCRIPT = pathlib.Path(__file__).resolve().parent.parent / "scripts" / "swing_demand.py"
+SCRIPT = project_scripts.path("swing_demand")
 
 
 def swing_demand():
-    spec = importlib.util.spec_from_file_location("swing_demand", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return project_scripts.load("swing_demand")
 
 
 def test_the_inertial_moment_scales_as_the_stride_time_squared_and_gravity_does_not():

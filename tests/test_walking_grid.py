@@ -1,25 +1,21 @@
 """``scripts/walking_grid.py`` where its walks do not come through: the table and the
 arguments (the walks themselves are the README's figure, rerun by scripts/figures.py)."""
 
-import importlib.util
-import pathlib
 import subprocess
 import sys
 
 import numpy as np
+import project_scripts
 import pytest
 
 from exo.sim import scenario, simulation, walk_analysis
 from exo.sim.domains import treadmill
 
-SCRIPT = pathlib.Path(__file__).resolve().parent.parent / "scripts" / "walking_grid.py"
+SCRIPT = project_scripts.path("walking_grid")
 
 
 def walking_grid():
-    spec = importlib.util.spec_from_file_location("walking_grid", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return project_scripts.load("walking_grid")
 
 
 def test_a_grid_where_no_walk_came_through_is_a_table_of_the_reasons():
