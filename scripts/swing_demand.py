@@ -80,8 +80,9 @@ def table(phases, found):
         f"{key}: {found[key][swing].max():+.2f} / {found[key][swing].min():+.2f}"
         for key in ("normative", "corrected", "people")
     ]
-    note = f"\nswing peaks ({100 * SWING[0]:.0f} to {100 * SWING[1]:.0f} %, N m/kg, flexion / "
-    return tables.markdown(rows, head) + note + "extension): " + "; ".join(peaks)
+    window = f"{100 * SWING[0]:.0f} to {100 * SWING[1]:.0f} %"
+    line = f"swing peaks ({window}, N m/kg, flexion / extension): " + "; ".join(peaks)
+    return f"{tables.markdown(rows, head)}\n{line}"
 
 
 def main(argv=None):
