@@ -92,6 +92,26 @@ def test_the_human_wearers_joints_are_a_persons(subject):
     assert stiff.actuator("left_knee").gainprm[0] == 1e4
 
 
+def test_the_trunk_scales_with_the_subject():
+    """The head, arms and trunk on the pelvis: the body mass less both legs, its centre
+    0.3 m over the hips and its sagittal inertia 50.85 kg x (0.26 m)^2 for the 1.75 m,
+    75 kg subject (Winter's radius of gyration, 0.496 of a 0.53 m trunk), and for any other
+    the centre's height as the height, the inertia as mass x height^2: the radius of
+    gyration is a fraction of the trunk's length."""
+    for height, mass in ((1.75, 75.0), (1.55, 50.0), (1.95, 100.0)):
+        the_scenario = scenario.load(
+            "treadmill-walk", [f"subject.height={height}", f"subject.mass={mass}"]
+        )
+        trunk = plant.plant_model(the_scenario).body("pelvis")
+        size = height / 1.75
+        trunk_mass = treadmill.trunk_mass(the_scenario.subject)
+        assert trunk.mass[0] == pytest.approx(trunk_mass)
+        assert trunk.ipos[2] == pytest.approx(0.3 * size)
+        radius = 0.496 * 0.53 * size  # m
+        assert trunk.inertia[1] == pytest.approx(trunk_mass * radius**2, rel=0.02)
+        assert trunk.inertia[1] / (trunk_mass * size**2) == pytest.approx(3.5 / 50.85)
+
+
 @pytest.mark.parametrize("subject", [[], ["subject.height=1.95", "subject.mass=100"]])
 def test_the_human_wearers_feedforward_is_the_normative_moment_scaled(subject):
     """The knee and ankle motors' torque in the closed loop: the data table's moment (N m/kg,
@@ -162,3 +182,24 @@ def test_a_walker_that_falls_ends_as_diverged_with_its_trace():
     assert "stop" in rollout.message or "through the belt" in rollout.message
     t = rollout.column("t")
     assert 0.1 < t[-1] < the_scenario.duration and np.isfinite(rollout.trace).all()
+
+
+@pytest.mark.parametrize(
+    "keys",
+    [
+        ["subject.height=1.95", "subject.mass=100", "reference.stride_time=1.0"],
+        ["subject.height=1.55", "subject.mass=50", "reference.stride_time=1.0",
+         "wearer.body_weight_support=0"],
+    ],
+)  # fmt: skip
+def test_the_walker_starts_in_stride_within_the_hips_target(keys):
+    """From rest on the running belt, at a fast stride: over the first two strides, the
+    ramp-in and the half second before the late angle arrives included, both hips stay
+    within 1 deg of the gait (at a 0.05 s ramp the 1.95 m subject's valve saturates, its
+    load observer loses the leg and the walker falls: docs/physics.md §9, the start)."""
+    the_scenario = scenario.load("treadmill-walk", [*keys, "duration=2.0"])
+    rollout = simulation.simulate(the_scenario)
+    assert not rollout.diverged, rollout.message
+    for side in ("left", "right"):
+        error = rollout.column(f"theta_{side}") - rollout.column(f"theta_ref_{side}")
+        assert np.degrees(np.abs(error)).max() < 1.0

@@ -243,7 +243,10 @@ def _walker_spec(scenario, leg_mass_scale, exo):
         )  # fmt: skip
     pelvis = spec.body("pelvis")
     pelvis.pos = [0.0, 0.0, leg.hip_height(subject)]
-    pelvis.mass = trunk_mass(subject)
+    mass = trunk_mass(subject)  # the MJCF's trunk is the reference subject's: scaled as m L^2
+    pelvis.inertia = pelvis.inertia * mass / pelvis.mass * k**2
+    pelvis.ipos = pelvis.ipos * k
+    pelvis.mass = mass
     settings = scenario.treadmill
     for name, stiffness, damping in (
         (TRAINER[0], settings.trainer_stiffness, settings.trainer_damping),
