@@ -196,7 +196,8 @@ def test_the_walker_starts_in_stride_within_the_hips_target(keys):
     """From rest on the running belt, at a fast stride: over the first two strides, the
     ramp-in and the half second before the late angle arrives included, both hips stay
     within 1 deg of the gait (at a 0.05 s ramp the 1.95 m subject's valve saturates, its
-    load observer loses the leg and the walker falls: docs/physics.md §9, the start)."""
+    load observer loses the leg, the hip is 55 deg off within 2 s and the walker falls at
+    4.5 s: docs/physics.md §9, the start)."""
     the_scenario = scenario.load("treadmill-walk", [*keys, "duration=2.0"])
     rollout = simulation.simulate(the_scenario)
     assert not rollout.diverged, rollout.message

@@ -13,8 +13,9 @@
 
   The numbers are those of a 1.75 m, 75 kg subject from Winter's tables; exo.sim.domains.treadmill
   rescales the legs, the hips' spacing, the head-arms-trunk on the pelvis (its mass, the
-  centre's height and the inertia), the feet's contact capsules, the harness, the belt speed and the hydraulic actuators from the scenario
-  through MjSpec, and adds each foot's ground-reaction sensor against the scene's belt.
+  centre's height and the inertia), the feet's contact capsules, the harness, the belt speed
+  and the hydraulic actuators from the scenario through MjSpec, and adds each foot's
+  ground-reaction sensor against the scene's belt.
 -->
 <mujoco model="treadmill">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
