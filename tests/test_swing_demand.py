@@ -36,3 +36,36 @@ def test_a_bad_key_is_one_line_naming_it():
     assert result.returncode == 2
     assert len(result.stderr.strip().splitlines()) == 1
     assert "subject.mass" in result.stderr
+
+
+def test_a_shaped_swing_keeps_the_stance_and_the_strike_and_lowers_the_peak():
+    """The shaping changes the swing only (nothing before SHAPED[0], nothing at the strike),
+    within its limit, and its inverse dynamics before any change is the corrected gait's that
+    :func:`demand` finds phase by phase."""
+    module = swing_demand()
+    walker = scenario.load(module.SCENARIO, [])
+    unchanged = module.shaped(walker, 0.0)
+    np.testing.assert_allclose(unchanged["after"], unchanged["before"], atol=1e-12)
+    phases = np.round(np.arange(0.625, 1.0, 0.025), 4)
+    steps = np.round((phases - module.SWING[0]) / module.SHAPED_STEP).astype(int)
+    np.testing.assert_allclose(
+        unchanged["before"][steps], module.demand(walker, phases)["corrected"], atol=1e-9
+    )
+    found = module.shaped(walker, 3.0)
+    phase = np.arange(found["hip"].size) / found["hip"].size
+    for joint in ("hip", "knee"):
+        change = np.degrees(found[joint])
+        assert np.abs(change).max() <= 3.01  # deg: the limit, held on 201 phases
+        assert np.abs(change).max() > 1.0  # the shaping moved the swing
+        assert np.all(change[phase <= module.SHAPED[0]] == 0.0)
+        assert np.abs(change[phase >= 0.995]).max() < 1e-3  # deg: the strike is kept
+    assert np.abs(found["after"]).max() < np.abs(found["before"]).max() - 0.1
+
+
+def test_a_shaping_limit_out_of_range_is_one_line_naming_it():
+    result = subprocess.run(
+        [sys.executable, str(SCRIPT), "--shaped", "30"], capture_output=True, text=True
+    )
+    assert result.returncode == 2
+    assert len(result.stderr.strip().splitlines()) == 1
+    assert "--shaped" in result.stderr
