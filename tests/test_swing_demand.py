@@ -5,6 +5,7 @@ import sys
 
 import numpy as np
 import project_scripts
+import pytest
 
 from exo.sim import scenario
 
@@ -29,13 +30,17 @@ def test_the_inertial_moment_scales_as_the_stride_time_squared_and_gravity_does_
     np.testing.assert_allclose(slow["people"], quick["people"])
 
 
-def test_a_bad_key_is_one_line_naming_it():
+@pytest.mark.parametrize(
+    "arguments, named",
+    [(["--set", "subject.mass=-1"], "subject.mass"), (["--shaped", "30"], "--shaped")],
+)
+def test_a_bad_argument_is_one_line_naming_it(arguments, named):
     result = subprocess.run(
-        [sys.executable, str(SCRIPT), "--set", "subject.mass=-1"], capture_output=True, text=True
+        [sys.executable, str(SCRIPT), *arguments], capture_output=True, text=True
     )
     assert result.returncode == 2
     assert len(result.stderr.strip().splitlines()) == 1
-    assert "subject.mass" in result.stderr
+    assert named in result.stderr
 
 
 def test_a_shaped_swing_keeps_the_stance_and_the_strike_and_lowers_the_peak():
@@ -60,12 +65,3 @@ def test_a_shaped_swing_keeps_the_stance_and_the_strike_and_lowers_the_peak():
         assert np.all(change[phase <= module.SHAPED[0]] == 0.0)
         assert np.abs(change[phase >= 0.995]).max() < 1e-3  # deg: the strike is kept
     assert np.abs(found["after"]).max() < np.abs(found["before"]).max() - 0.1
-
-
-def test_a_shaping_limit_out_of_range_is_one_line_naming_it():
-    result = subprocess.run(
-        [sys.executable, str(SCRIPT), "--shaped", "30"], capture_output=True, text=True
-    )
-    assert result.returncode == 2
-    assert len(result.stderr.strip().splitlines()) == 1
-    assert "--shaped" in result.stderr
