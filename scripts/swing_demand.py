@@ -19,10 +19,12 @@ within DEG degrees, that lowers its peak hip moment the most (scipy's SLSQP on t
 dynamics): the change and its first two derivatives vanish as the swing starts (SHAPED[0])
 and at the heel strike, so the stance, the belt lock and the heel's speed at the strike are
 kept; ``--landing PHASE`` also holds the ankle's height (2 mm) and vertical speed (0.05 m/s)
-from PHASE to the strike. It prints the swing's peak before and after and the change's
-extremes (docs/physics.md §9: what such a swing does on the walker).
+from PHASE to the strike; ``--hip-only`` leaves the knee as it is. It prints the swing's
+peak before and after and the change's extremes (docs/physics.md §9: what such a swing
+does on the walker).
 
-Usage: python scripts/swing_demand.py [--set KEY=VALUE ...] [--shaped DEG [--landing PHASE]]
+Usage: python scripts/swing_demand.py [--set KEY=VALUE ...] [--shaped DEG [--landing PHASE]
+[--hip-only]]
 (keys of ``treadmill-walk``)
 """
 
@@ -100,11 +102,12 @@ def _shapes(phases, stride_time):
     return np.stack([value, slope * rate, curve * rate**2], axis=1)
 
 
-def shaped(the_scenario, limit_deg, landing=None):
+def shaped(the_scenario, limit_deg, landing=None, hip_only=False):
     """{"phases", "before", "after" (the hip moment, N m/kg, per phase of SWING), "hip", "knee"
     (the change, rad, per phase)}: the smooth change of the corrected gait's swing within
     ``limit_deg`` that lowers its peak hip moment the most, the ankle's height and vertical
-    speed held from ``landing`` (of the stride) to the strike if given."""
+    speed held from ``landing`` (of the stride) to the strike if given, the knee left as it
+    is if ``hip_only``."""
     legs = leg.leg_model(plant.plant_model(the_scenario), treadmill.SIDES[0][0])
     model = load.LoadModel(load.LEG, legs, 0.0, load.HIP)
     stride_time, mass = the_scenario.reference.stride_time, the_scenario.subject.mass
@@ -117,17 +120,19 @@ def shaped(the_scenario, limit_deg, landing=None):
         for t in times
     ])  # fmt: skip
     terms = _shapes(phases, stride_time)
+    joints = (load.HIP,) if hip_only else (load.HIP, load.KNEE)  # the ones the shaping moves
 
     def posed(x):
+        """The pose per phase with the change of coefficients ``x`` (SHAPES per joint)."""
         moved = pose.copy()
-        moved[:, load.HIP] += np.einsum("k,kjn->nj", x[:SHAPES], terms)
-        moved[:, load.KNEE] += np.einsum("k,kjn->nj", x[SHAPES : 2 * SHAPES], terms)
+        for n, joint in enumerate(joints):
+            moved[:, joint] += np.einsum("k,kjn->nj", x[n * SHAPES : (n + 1) * SHAPES], terms)
         return moved
 
     def moment(x):
         out = np.empty(phases.size)
-        for i, joints in enumerate(posed(x)):
-            motion = tuple((*joint, 0.0) for joint in joints)
+        for i, motion in enumerate(posed(x)):
+            motion = tuple((*joint, 0.0) for joint in motion)
             inertia, rest, _ = load.joint_load(model, motion[0][0], motion[0][1], motion)
             out[i] = inertia * motion[0][2] + rest
         return out / mass
@@ -143,16 +148,18 @@ def shaped(the_scenario, limit_deg, landing=None):
 
     limit = math.radians(limit_deg)
     grid = _shapes(np.linspace(*SHAPED, 201), stride_time)[:, 0].T  # the change's values
-    before = moment(np.zeros(2 * SHAPES))
+    size = len(joints) * SHAPES
+    before = moment(np.zeros(size))
+    changes = [np.kron(np.eye(len(joints))[n], grid) for n in range(len(joints))]
     constraints = [
         {"type": "ineq", "fun": lambda x: x[-1] - moment(x[:-1])},
         {"type": "ineq", "fun": lambda x: x[-1] + moment(x[:-1])},
-        {"type": "ineq", "fun": lambda x: limit - np.abs(grid @ x[:SHAPES])},
-        {"type": "ineq", "fun": lambda x: limit - np.abs(grid @ x[SHAPES:-1])},
-    ]
+        *({"type": "ineq", "fun": lambda x, c=c, sign=sign: limit + sign * (c @ x[:-1])}
+          for c in changes for sign in (1.0, -1.0)),
+    ]  # fmt: skip
     if landing is not None:
         held = phases >= landing
-        height, speed = ankle(np.zeros(2 * SHAPES))
+        height, speed = ankle(np.zeros(size))
 
         def landed(x):
             moved_height, moved_speed = ankle(x[:-1])
@@ -162,18 +169,19 @@ def shaped(the_scenario, limit_deg, landing=None):
             ])  # fmt: skip
 
         constraints.append({"type": "ineq", "fun": landed})
-    start_point = np.append(np.zeros(2 * SHAPES), np.abs(before).max())
+    start_point = np.append(np.zeros(size), np.abs(before).max())
     found = scipy.optimize.minimize(
         lambda x: x[-1], start_point, method="SLSQP", constraints=constraints,
         options={"maxiter": 300, "ftol": 1e-6},
     )  # fmt: skip
+    if not found.success:
+        raise RuntimeError(f"the swing's shaping did not converge: {found.message}")
     x = found.x[:-1]
-    all_phases = np.arange(treadmill.PHASES) / treadmill.PHASES
-    every = _shapes(all_phases, stride_time)[:, 0].T
-    return {
-        "phases": phases, "before": before, "after": moment(x),
-        "hip": every @ x[:SHAPES], "knee": every @ x[SHAPES:],
-    }  # fmt: skip
+    every = _shapes(np.arange(treadmill.PHASES) / treadmill.PHASES, stride_time)[:, 0].T
+    change = {"hip": every @ x[:SHAPES], "knee": np.zeros(treadmill.PHASES)}
+    if not hip_only:
+        change["knee"] = every @ x[SHAPES:]
+    return {"phases": phases, "before": before, "after": moment(x), **change}
 
 
 def shaped_line(found):
@@ -210,9 +218,12 @@ def main(argv=None):
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--shaped", type=float, metavar="DEG", help="0 to 20 degrees")
     parser.add_argument("--landing", type=float, metavar="PHASE", help=f"{SHAPED[0]} to 1")
+    parser.add_argument("--hip-only", action="store_true", help="--shaped leaves the knee as is")
     args = parser.parse_args(argv)
     if args.shaped is not None and not 0 <= args.shaped <= 20:
         parser.exit(2, f"error: --shaped must be 0 to 20 degrees, not {args.shaped}\n")
+    if args.hip_only and args.shaped is None:
+        parser.exit(2, "error: --hip-only comes with --shaped\n")
     if args.landing is not None and (args.shaped is None or not SHAPED[0] <= args.landing <= 1):
         parser.exit(2, f"error: --landing must be {SHAPED[0]} to 1 and comes with --shaped\n")
     try:
@@ -221,7 +232,11 @@ def main(argv=None):
         parser.exit(2, f"error: {error}\n")
     print(table(PHASES, demand(the_scenario)))
     if args.shaped is not None:
-        print(shaped_line(shaped(the_scenario, args.shaped, args.landing)))
+        try:
+            found = shaped(the_scenario, args.shaped, args.landing, args.hip_only)
+        except RuntimeError as error:
+            parser.exit(1, f"error: {error}\n")
+        print(shaped_line(found))
 
 
 if __name__ == "__main__":

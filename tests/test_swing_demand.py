@@ -45,8 +45,8 @@ def test_a_bad_argument_is_one_line_naming_it(arguments, named):
 
 def test_a_shaped_swing_keeps_the_stance_and_the_strike_and_lowers_the_peak():
     """The shaping changes the swing only (nothing before SHAPED[0], nothing at the strike),
-    within its limit, and its inverse dynamics before any change is the corrected gait's that
-    :func:`demand` finds phase by phase."""
+    within its limit (the knee not at all with ``hip_only``), and its inverse dynamics before
+    any change is the corrected gait's that :func:`demand` finds phase by phase."""
     module = swing_demand()
     walker = scenario.load(module.SCENARIO, [])
     unchanged = module.shaped(walker, 0.0)
@@ -65,3 +65,6 @@ def test_a_shaped_swing_keeps_the_stance_and_the_strike_and_lowers_the_peak():
         assert np.all(change[phase <= module.SHAPED[0]] == 0.0)
         assert np.abs(change[phase >= 0.995]).max() < 1e-3  # deg: the strike is kept
     assert np.abs(found["after"]).max() < np.abs(found["before"]).max() - 0.1
+    hip_only = module.shaped(walker, 3.0, hip_only=True)
+    assert np.all(hip_only["knee"] == 0.0) and np.abs(np.degrees(hip_only["hip"])).max() > 1.0
+    assert np.abs(hip_only["after"]).max() < np.abs(hip_only["before"]).max() - 0.1
