@@ -131,17 +131,19 @@ def shaped(the_scenario, limit_deg, landing=None, hip_only=False):
 
     def moment(x):
         out = np.empty(phases.size)
-        for i, motion in enumerate(posed(x)):
-            motion = tuple((*joint, 0.0) for joint in motion)
-            inertia, rest, _ = load.joint_load(model, motion[0][0], motion[0][1], motion)
-            out[i] = inertia * motion[0][2] + rest
+        for i, leg_pose in enumerate(posed(x)):
+            motion = tuple((*joint, 0.0) for joint in leg_pose)  # the jerk is not used
+            hip = motion[load.HIP]
+            inertia, rest, _ = load.joint_load(model, hip[0], hip[1], motion)
+            out[i] = inertia * hip[2] + rest
         return out / mass
 
     def ankle(x):
         """The ankle's height under the hip (m) and its vertical speed (m/s)."""
         moved = posed(x)
-        thigh, shank = moved[:, 0, 0], moved[:, 0, 0] - moved[:, 1, 0]
-        thigh_rate, shank_rate = moved[:, 0, 1], moved[:, 0, 1] - moved[:, 1, 1]
+        hip, knee = moved[:, load.HIP], moved[:, load.KNEE]  # (q, q', q'') per phase
+        thigh, shank = hip[:, 0], hip[:, 0] - knee[:, 0]
+        thigh_rate, shank_rate = hip[:, 1], hip[:, 1] - knee[:, 1]
         knee_x, knee_z = load.rotate(np.cos(thigh), np.sin(thigh), legs.knee_x, legs.knee_z)
         ankle_x, ankle_z = load.rotate(np.cos(shank), np.sin(shank), legs.ankle_x, legs.ankle_z)
         return knee_z + ankle_z, knee_x * thigh_rate + ankle_x * shank_rate
